@@ -1,0 +1,198 @@
+"""Bottles: procedural set, user meshes and their validation, URDFs as PyBullet loads them."""
+
+import numpy as np
+import pybullet as p
+import pytest
+import trimesh
+
+from vtao_lib.assets.bottle_urdf import load_bottle_urdf, solid_cylinder_inertia, write_bottle_urdf
+from vtao_lib.assets.bottles import (
+    BODY_HEIGHT_RANGE,
+    BODY_RADIUS_RANGE,
+    CAP_HEIGHT_RANGE,
+    CAP_RADIUS_RANGE,
+    SEEN_IDS,
+    UNSEEN_IDS,
+    BottleMeshError,
+    load_bottle_from_files,
+    make_bottle_set,
+    procedural_bottle,
+    select_bottles,
+)
+
+BODY_R, BODY_H, CAP_R, CAP_H = 0.03, 0.10, 0.015, 0.02  # hand-made cylinder pair, metres
+
+
+@pytest.fixture(scope="module")
+def bottles():
+    return make_bottle_set(seed=0)
+
+
+@pytest.fixture
+def sim():
+    client = p.connect(p.DIRECT)
+    yield client
+    p.disconnect(client)
+
+
+def _cylinder(radius, height, z_bottom, xy=(0.0, 0.0)):
+    return trimesh.creation.cylinder(
+        radius, height, transform=trimesh.transformations.translation_matrix([*xy, z_bottom + height / 2])
+    )
+
+
+def _write_pair(tmp_path, body, cap, ext="stl"):
+    body_path, cap_path = tmp_path / f"body.{ext}", tmp_path / f"cap.{ext}"
+    body.export(body_path)
+    cap.export(cap_path)
+    return body_path, cap_path
+
+
+@pytest.fixture
+def cylinder_pair(tmp_path):
+    return _write_pair(tmp_path, _cylinder(BODY_R, BODY_H, 0.0), _cylinder(CAP_R, CAP_H, BODY_H))
+
+
+def test_same_seed_same_bottle_and_seeds_differ():
+    a, b, c = procedural_bottle(7, "a"), procedural_bottle(7, "b"), procedural_bottle(8, "c")
+    assert np.array_equal(a.body.vertices, b.body.vertices)
+    assert np.array_equal(a.cap.vertices, b.cap.vertices)
+    assert np.array_equal(a.size, b.size)
+    assert not np.array_equal(a.size, c.size)
+    assert not np.allclose(a.body.vertices, c.body.vertices)  # same vertex count, other radii
+
+
+def test_bottle_set_is_deterministic_and_prefix_stable(bottles):
+    again = make_bottle_set(seed=0, n=3)
+    for x, y in zip(bottles[:3], again, strict=True):
+        assert x.name == y.name
+        assert np.array_equal(x.body.vertices, y.body.vertices)
+        assert np.array_equal(x.cap.vertices, y.cap.vertices)
+    assert not np.array_equal(bottles[0].size, make_bottle_set(seed=1, n=1)[0].size)
+
+
+def test_set_sizes_in_ranges(bottles):
+    assert [b.name for b in bottles] == [f"bottle_{i:02d}" for i in range(15)]
+    sizes = {b.name: np.round(b.size, 5) for b in bottles}
+    assert len({tuple(s) for s in sizes.values()}) == 15
+    for b in bottles:
+        assert BODY_RADIUS_RANGE[0] <= b.body_radius <= BODY_RADIUS_RANGE[1]
+        assert BODY_HEIGHT_RANGE[0] <= b.body_height <= BODY_HEIGHT_RANGE[1]
+        assert CAP_RADIUS_RANGE[0] <= b.cap_radius <= CAP_RADIUS_RANGE[1]
+        assert CAP_HEIGHT_RANGE[0] <= b.cap_height <= CAP_HEIGHT_RANGE[1]
+        assert b.body.is_volume and b.cap.is_volume
+        neck = b.body_collision[-1]
+        assert b.cap_radius <= neck.radius < b.body_radius
+        width, height, depth = b.size
+        assert np.allclose([width, depth], 2 * b.body_radius, atol=1e-9)
+        assert np.isclose(height, b.body_height + b.cap_height, atol=1e-9)
+        assert np.allclose(b.cap_joint_xyz, [0, 0, b.body_height], atol=1e-9)
+
+
+def test_split_is_ten_seen_five_unseen(bottles):
+    seen, unseen = select_bottles("seen", bottles), select_bottles("unseen", bottles)
+    assert (len(seen), len(unseen)) == (10, 5) and not set(seen) & set(unseen)
+    assert tuple(seen) == SEEN_IDS and tuple(unseen) == UNSEEN_IDS
+    assert select_bottles("all", bottles) == list(range(15))
+    assert select_bottles([3, 12], bottles) == [3, 12]
+
+
+@pytest.mark.parametrize(
+    ("spec", "named"), [("train", "'train'"), ([2, 15], "15"), ([-1], "-1"), ([1.5], "1.5")]
+)
+def test_select_rejects_unknown(bottles, spec, named):
+    with pytest.raises(ValueError, match=named) as err:
+        select_bottles(spec, bottles)
+    assert "seen" in str(err.value) or "0..14" in str(err.value)
+
+
+def _check_loaded(bottle, urdf, client):
+    """The URDF as PyBullet sees it: one continuous z joint at cap_joint_xyz, a cylinder cap."""
+    body_id = load_bottle_urdf(urdf, fixed_base=True, client=client)
+    assert p.getNumJoints(body_id, physicsClientId=client) == 1
+    info = p.getJointInfo(body_id, 0, physicsClientId=client)
+    assert info[1] == b"cap_joint" and info[2] == p.JOINT_REVOLUTE and info[12] == b"cap"
+    assert np.allclose(info[13], [0, 0, 1])
+    frame = p.getLinkState(body_id, 0, computeForwardKinematics=True, physicsClientId=client)[4]
+    assert np.allclose(frame, bottle.cap_joint_xyz, atol=1e-6)
+    (cap_shape,) = p.getCollisionShapeData(body_id, 0, physicsClientId=client)
+    assert cap_shape[2] == p.GEOM_CYLINDER
+    assert np.allclose(cap_shape[3][:2], [bottle.cap_height, bottle.cap_radius], atol=1e-7)
+    return body_id
+
+
+def test_procedural_urdfs_load(bottles, tmp_path, sim):
+    for bottle in bottles:
+        urdf = write_bottle_urdf(bottle, tmp_path / bottle.name)
+        assert sorted(f.name for f in urdf.parent.iterdir()) == sorted(["body.obj", "cap.obj", urdf.name])
+        body_id = _check_loaded(bottle, urdf, sim)
+        body_shapes = p.getCollisionShapeData(body_id, -1, physicsClientId=sim)
+        assert len(body_shapes) == 4 and all(s[2] == p.GEOM_CYLINDER for s in body_shapes)
+
+
+def test_user_cylinder_pair(cylinder_pair, tmp_path, sim):
+    bottle = load_bottle_from_files(*cylinder_pair, name="user")
+    assert np.allclose(bottle.size, [2 * BODY_R, BODY_H + CAP_H, 2 * BODY_R], atol=1e-9)  # (0.06, 0.12, 0.06)
+    assert np.allclose(bottle.cap_joint_xyz, [0, 0, BODY_H], atol=1e-9)
+    assert np.allclose([bottle.body_radius, bottle.body_height], [BODY_R, BODY_H])
+    assert np.allclose([bottle.cap_radius, bottle.cap_height], [CAP_R, CAP_H])
+    urdf = write_bottle_urdf(bottle, tmp_path / "urdf", cap_mass=0.01)
+    body_id = _check_loaded(bottle, urdf, sim)
+    (hull,) = p.getCollisionShapeData(body_id, -1, physicsClientId=sim)
+    assert hull[2] == p.GEOM_MESH
+    izz = p.getDynamicsInfo(body_id, 0, physicsClientId=sim)[2][2]
+    assert np.isclose(izz, 0.5 * 0.01 * CAP_R**2, rtol=1e-6)  # 1.125e-6 kg m^2
+
+
+def test_inertia_of_solid_cylinder():
+    ixx, iyy, izz = solid_cylinder_inertia(0.01, 0.015, 0.02)
+    assert np.isclose(izz, 1.125e-6) and ixx == iyy and np.isclose(ixx, 0.01 * (3 * 0.015**2 + 0.02**2) / 12)
+
+
+def test_cap_spins_freely(cylinder_pair, tmp_path, sim):
+    urdf = write_bottle_urdf(load_bottle_from_files(*cylinder_pair, name="user"), tmp_path / "urdf")
+    body_id = load_bottle_urdf(urdf, fixed_base=True, client=sim)
+    for _ in range(24):
+        p.applyExternalTorque(body_id, 0, [0, 0, 1e-5], p.WORLD_FRAME, physicsClientId=sim)
+        p.stepSimulation(physicsClientId=sim)
+    assert p.getJointState(body_id, 0, physicsClientId=sim)[1] > 0.5  # rad/s; a held cap stays at 0
+
+
+def test_obj_files_load(tmp_path):
+    pair = _write_pair(tmp_path, _cylinder(BODY_R, BODY_H, 0.0), _cylinder(CAP_R, CAP_H, BODY_H), ext="obj")
+    assert np.allclose(load_bottle_from_files(*pair, name="user").size, [0.06, 0.12, 0.06])
+
+
+def test_missing_file(cylinder_pair, tmp_path):
+    missing = tmp_path / "nope.stl"
+    with pytest.raises(FileNotFoundError, match="nope.stl"):
+        load_bottle_from_files(cylinder_pair[0], missing, name="user")
+
+
+def test_empty_file(cylinder_pair, tmp_path):
+    empty = tmp_path / "empty.obj"
+    empty.write_text("")
+    with pytest.raises(BottleMeshError, match=r"empty\.obj.*empty"):
+        load_bottle_from_files(empty, cylinder_pair[1], name="user")
+
+
+def test_open_mesh(cylinder_pair, tmp_path):
+    body = _cylinder(BODY_R, BODY_H, 0.0)
+    body.update_faces(np.arange(len(body.faces)) > 3)  # punch a hole
+    open_path = tmp_path / "open.stl"
+    body.export(open_path)
+    with pytest.raises(BottleMeshError, match=r"open\.stl.*not watertight"):
+        load_bottle_from_files(open_path, cylinder_pair[1], name="user")
+
+
+@pytest.mark.parametrize(("xy", "z_bottom"), [((0.0, 0.0), BODY_H + 0.01), ((0.01, 0.0), BODY_H)])
+def test_cap_not_seated(tmp_path, xy, z_bottom):
+    pair = _write_pair(tmp_path, _cylinder(BODY_R, BODY_H, 0.0), _cylinder(CAP_R, CAP_H, z_bottom, xy))
+    with pytest.raises(BottleMeshError, match=r"cap\.stl.*expected the cap to sit on the body"):
+        load_bottle_from_files(*pair, name="user")
+
+
+def test_body_outside_bottle_frame(tmp_path):
+    pair = _write_pair(tmp_path, _cylinder(BODY_R, BODY_H, 0.05), _cylinder(CAP_R, CAP_H, BODY_H + 0.05))
+    with pytest.raises(BottleMeshError, match=r"body\.stl.*bottle frame"):
+        load_bottle_from_files(*pair, name="user")

@@ -1,0 +1,1 @@
+"""Robot assets: the Shadow Hand parameter table, its forward kinematics and URDF generation."""

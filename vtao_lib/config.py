@@ -1,0 +1,298 @@
+"""Typed configuration: load a YAML profile, validate it, fail with the key's name.
+
+The dataclasses below are the schema. ``load_config`` reads a profile (``config/default.yaml``,
+``config/paper.yaml``, ...), follows its optional ``inherit:`` key (a profile path relative to the file,
+deep-merged underneath), checks every key and value, and returns a frozen :class:`Config`.
+``json_schema()`` exports the same schema for Snakemake's ``validate``; ``config/schema.json`` is its
+committed copy (``python -m vtao_lib.config > config/schema.json``).
+
+Profiles change sizes and budgets, never definitions: the reward coefficients, the success threshold and
+the honesty limits are equal in every profile (a test checks it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+DEFAULT_PROFILE = Path(__file__).resolve().parents[1] / "config" / "default.yaml"
+"""The CPU-scale profile of the checkout (the package is installed editable from it)."""
+
+
+class ConfigError(ValueError):
+    """A configuration key is unknown, missing, or has a value of the wrong type or range."""
+
+
+def _f(*, lo=None, hi=None, doc: str = "", choices=None):
+    """A required field with a documented range (inclusive) or a set of choices; values come from YAML."""
+    return field(metadata={"lo": lo, "hi": hi, "doc": doc, "choices": choices})
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """PyBullet stepping and contact settings of the bottle-cap scene."""
+
+    physics_hz: int = _f(lo=60, hi=4000, doc="physics steps per second")
+    control_hz: int = _f(lo=5, hi=240, doc="policy steps per second; physics_hz must be a multiple")
+    solver_iterations: int = _f(lo=5, hi=1000, doc="constraint solver iterations per physics step")
+    hand_self_collision: bool = _f(doc="collide the links of one hand with each other")
+    finger_force: float = _f(lo=0.01, hi=20.0, doc="finger joint motor torque limit, N·m")
+    wrist_force: float = _f(lo=0.01, hi=50.0, doc="wrist joint motor torque limit, N·m")
+    base_force: float = _f(lo=1.0, hi=2000.0, doc="left-hand base prismatic force limit, N")
+    base_torque: float = _f(lo=0.1, hi=500.0, doc="left-hand base revolute torque limit, N·m")
+    position_gain: float = _f(lo=0.001, hi=1.0, doc="PyBullet position-control gain of the hand motors")
+    finger_max_speed: float = _f(lo=0.1, hi=50.0, doc="motor speed limit of hand joints, rad/s")
+    target_rate_limit: float = _f(lo=0.005, hi=3.0, doc="largest change of a joint target per step, rad")
+    base_rate_limit: float = _f(lo=0.0005, hi=0.2, doc="largest change of a base target per step, m or rad")
+    finger_inertia_scale: float = _f(lo=1.0, hi=100.0, doc="armature-like scale of finger link inertia")
+    lateral_friction: float = _f(lo=0.0, hi=5.0, doc="friction coefficient of hands, bottle and cap")
+    cap_joint_friction: float = _f(lo=0.0, hi=1.0, doc="Coulomb friction torque of the cap joint, N·m")
+    base_reach: float = _f(lo=0.0, hi=0.15, doc="left base targets span initial +- this, m")
+    base_turn: float = _f(lo=0.0, hi=1.5, doc="left base targets span initial +- this, rad")
+    cap_mass: float = _f(lo=0.001, hi=1.0, doc="cap mass, kg")
+    bottle_mass: float = _f(lo=0.01, hi=5.0, doc="bottle body mass (stage 2), kg")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Stage-specific reward coefficients (paper, Method C) and the bound on the cap speed term."""
+
+    alpha1: float = _f(doc="left distance penalty weight (stage 1)")
+    alpha2: float = _f(doc="left contact reward weight (stage 1)")
+    alpha3: float = _f(doc="cap rotation angle reward weight")
+    alpha4: float = _f(doc="cap rotation speed reward weight")
+    alpha5: float = _f(doc="fingertip approach reward weight")
+    beta1: float = _f(doc="left hand approach weight (stage 2)")
+    beta2: float = _f(doc="bottle stability weight (stage 2)")
+    beta3: float = _f(doc="upright maintenance weight (stage 2)")
+    angle_cap: float = _f(lo=0.0, doc="rad; the angle term is alpha3*min(a_c, angle_cap)")
+    cap_speed_bound: float = _f(lo=0.1, hi=100.0, doc="|v_c| clamp of the speed term, rad/s")
+    left_target_offset_y: float = _f(doc="p_t = initial left hand position + (0, this, 0), m")
+
+
+@dataclass(frozen=True)
+class HonestyConfig:
+    """When a twist counts: the limits every published success respects."""
+
+    success_angle: float = _f(lo=0.0, doc="success: cap turned more than this, rad")
+    min_explained_fraction: float = _f(lo=0.0, hi=1.0, doc="share of rotation a hand must explain")
+    max_penetration: float = _f(lo=0.0, doc="largest allowed hand-object penetration, m")
+    max_contact_force: float = _f(lo=0.0, doc="largest allowed hand-object contact force, N")
+    slip_tolerance: float = _f(lo=0.0, doc="rad/s the cap may outrun the touching hand point")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The bimanual bottle-cap gymnasium environment."""
+
+    episode_length: int = _f(lo=1, hi=100000, doc="control steps per episode before truncation")
+    image_size: int = _f(lo=16, hi=1024, doc="rgb observation side, px")
+    tactile_threshold: float = _f(lo=0.0, doc="normal force above which a sensor reads 1, N")
+    init_joint_noise: float = _f(lo=0.0, hi=1.0, doc="uniform jitter of initial joint angles, rad")
+    init_base_noise: float = _f(lo=0.0, hi=0.1, doc="uniform jitter of the left base position, m")
+    fall_tilt: float = _f(lo=0.05, hi=3.2, doc="stage 2 terminates when the bottle tilts beyond, rad")
+    fall_distance: float = _f(lo=0.01, hi=2.0, doc="stage 2 terminates when the bottle moves farther, m")
+    physics: PhysicsConfig
+    reward: RewardConfig
+    honesty: HonestyConfig
+
+
+@dataclass(frozen=True)
+class BottlesConfig:
+    """The procedural bottle set of the RL task."""
+
+    seed: int = _f(lo=0, doc="seed of the procedural bottle set")
+    count: int = _f(lo=1, hi=1000, doc="number of procedural bottles")
+    seen: list = _f(doc="ids of the seen (training) bottles")
+    unseen: list = _f(doc="ids of the unseen (test) bottles")
+
+
+@dataclass(frozen=True)
+class LearnabilityConfig:
+    """Privileged-state PPO run that settles whether the task is learnable (benchmarks/learnability.py)."""
+
+    stage1_timesteps: int = _f(lo=64, doc="environment steps of stage 1")
+    stage2_timesteps: int = _f(lo=0, doc="environment steps of stage 2, from the stage-1 weights")
+    n_envs: int = _f(lo=1, hi=256, doc="subprocess workers")
+    n_steps: int = _f(lo=8, doc="PPO rollout length per env")
+    batch_size: int = _f(lo=8, doc="PPO minibatch size")
+    n_epochs: int = _f(lo=1, doc="PPO epochs per rollout")
+    learning_rate: float = _f(lo=0.0, doc="Adam learning rate")
+    gamma: float = _f(lo=0.0, hi=1.0, doc="discount")
+    gae_lambda: float = _f(lo=0.0, hi=1.0, doc="GAE lambda")
+    clip_range: float = _f(lo=0.0, hi=1.0, doc="PPO clip")
+    net_arch: list = _f(doc="policy and value MLP widths")
+    log_std_init: float = _f(doc="initial log std of the Gaussian policy")
+    eval_episodes: int = _f(lo=1, doc="episodes of each evaluation along training")
+    eval_every: int = _f(lo=64, doc="environment steps between evaluations")
+
+
+@dataclass(frozen=True)
+class TaskFiguresConfig:
+    """The task notebook (00_task): image sizes of the ego views and the scripted-motion length."""
+
+    image_sizes: list = _f(doc="ego-view sizes shown, px")
+    scripted_steps: int = _f(lo=1, doc="control steps of the scripted motion whose rewards are plotted")
+
+
+@dataclass(frozen=True)
+class Config:
+    """One scale of the whole compendium."""
+
+    name: str = _f(doc="profile name, used in artifact paths and reports")
+    seed: int = _f(lo=0, doc="master seed")
+    device: str = _f(choices=("auto", "cpu", "cuda"), doc="torch device")
+    env: EnvConfig
+    bottles: BottlesConfig
+    learnability: LearnabilityConfig
+    task_figures: TaskFiguresConfig
+
+
+_PY_TO_JSON = {int: "integer", float: "number", bool: "boolean", str: "string", list: "array"}
+
+
+def _field_type(cls: type, f: dataclasses.Field) -> type:
+    return typing.get_type_hints(cls)[f.name]
+
+
+def _check_scalar(path: str, value: Any, kind: type, meta: dict) -> Any:
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    ok = isinstance(value, kind) and not (kind in (int, float) and isinstance(value, bool))
+    if not ok:
+        raise ConfigError(f"config key '{path}': expected {_PY_TO_JSON[kind]}, got {value!r}")
+    lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
+    if lo is not None and value < lo or hi is not None and value > hi:
+        raise ConfigError(f"config key '{path}': expected a value in [{lo}, {hi}], got {value!r}")
+    if choices is not None and value not in choices:
+        raise ConfigError(f"config key '{path}': expected one of {list(choices)}, got {value!r}")
+    return value
+
+
+def _build(cls: type, data: Any, prefix: str) -> Any:
+    if not isinstance(data, dict):
+        raise ConfigError(f"config key '{prefix or '<root>'}': expected a mapping, got {data!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        where = f"'{prefix}.{unknown[0]}'" if prefix else f"'{unknown[0]}'"
+        raise ConfigError(f"config key {where} is not known; expected one of {sorted(fields)}")
+    kwargs = {}
+    for name, f in fields.items():
+        path = f"{prefix}.{name}" if prefix else name
+        if name not in data:
+            raise ConfigError(f"config key '{path}' is missing ({f.metadata.get('doc') or 'a section'})")
+        kind = _field_type(cls, f)
+        if dataclasses.is_dataclass(kind):
+            kwargs[name] = _build(kind, data[name], path)
+        elif kind is list:
+            if not isinstance(data[name], list):
+                raise ConfigError(f"config key '{path}': expected a list, got {data[name]!r}")
+            kwargs[name] = list(data[name])
+        else:
+            kwargs[name] = _check_scalar(path, data[name], kind, f.metadata)
+    return cls(**kwargs)
+
+
+def _deep_merge(base: dict, top: dict) -> dict:
+    out = dict(base)
+    for key, value in top.items():
+        out[key] = _deep_merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def _read_profile(path: Path) -> dict:
+    if not path.is_file():
+        raise ConfigError(f"config file '{path}' does not exist")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as err:
+        raise ConfigError(f"config file '{path}' is not valid YAML: {err}") from err
+    if not isinstance(data, dict):
+        raise ConfigError(f"config file '{path}': expected a mapping at the top level")
+    parent = data.pop("inherit", None)
+    if parent is not None:
+        data = _deep_merge(_read_profile(path.parent / parent), data)
+    return data
+
+
+def config_from_dict(data: dict) -> Config:
+    """Validate a plain mapping (e.g. Snakemake's merged ``config``) into a :class:`Config`."""
+    data = {k: v for k, v in data.items() if k != "inherit"}
+    cfg = _build(Config, data, "")
+    _check_consistency(cfg)
+    return cfg
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Read, merge (``inherit:``) and validate a YAML profile; ``None`` reads ``config/default.yaml``."""
+    return config_from_dict(_read_profile(Path(path) if path is not None else DEFAULT_PROFILE))
+
+
+def _check_consistency(cfg: Config) -> None:
+    phys = cfg.env.physics
+    if phys.physics_hz % phys.control_hz:
+        raise ConfigError(
+            f"config key 'env.physics.physics_hz': expected a multiple of env.physics.control_hz "
+            f"({phys.control_hz}), got {phys.physics_hz}"
+        )
+    ids = [*cfg.bottles.seen, *cfg.bottles.unseen]
+    bad = [i for i in ids if not isinstance(i, int) or not 0 <= i < cfg.bottles.count]
+    if bad:
+        raise ConfigError(
+            f"config key 'bottles.seen/unseen': expected ids in [0, {cfg.bottles.count}), got {bad}"
+        )
+    if set(cfg.bottles.seen) & set(cfg.bottles.unseen):
+        raise ConfigError("config key 'bottles.unseen': expected no id shared with bottles.seen")
+
+
+def to_dict(cfg: Any) -> dict:
+    """The configuration as plain data (for artifacts' metadata and notebooks)."""
+    return dataclasses.asdict(cfg)
+
+
+def _schema(cls: type) -> dict:
+    props = {}
+    for f in dataclasses.fields(cls):
+        kind = _field_type(cls, f)
+        if dataclasses.is_dataclass(kind):
+            props[f.name] = _schema(kind)
+            continue
+        entry: dict[str, Any] = {"type": _PY_TO_JSON[kind], "description": f.metadata.get("doc", "")}
+        if f.metadata.get("lo") is not None:
+            entry["minimum"] = f.metadata["lo"]
+        if f.metadata.get("hi") is not None:
+            entry["maximum"] = f.metadata["hi"]
+        if f.metadata.get("choices"):
+            entry["enum"] = list(f.metadata["choices"])
+        props[f.name] = entry
+    return {
+        "type": "object",
+        "description": (cls.__doc__ or "").strip(),
+        "properties": props,
+        "additionalProperties": False,
+    }
+
+
+def json_schema() -> dict:
+    """JSON Schema of :class:`Config` (the top level also admits ``inherit``)."""
+    schema = _schema(Config)
+    schema["properties"]["inherit"] = {"type": "string", "description": "profile merged underneath"}
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    return schema
+
+
+DEFINITION_SECTIONS = ("env.reward", "env.honesty")
+"""Sections that define the task; every profile must agree on them."""
+
+if __name__ == "__main__":
+    json.dump(json_schema(), sys.stdout, indent=2)
+    sys.stdout.write("\n")

@@ -1,0 +1,1 @@
+"""PyBullet scene, tactile readout, head camera, rewards, honesty checks and the gymnasium env."""

@@ -1,0 +1,225 @@
+"""``vtao/BimanualBottleCap-v0``: the paper's bimanual bottle-cap unscrewing task as a gymnasium env.
+
+Stage 1 fixes the bottle body to the table (sub-skill learning), stage 2 releases it (collaborative
+learning); each stage has the paper's reward (``rewards.py``). Actions are absolute joint targets: each
+of the 40 finger components maps [-1, 1] onto its joint's range and each of the 6 left-base components
+onto the initial base pose +- ``base_reach`` / ``base_turn``; the targets move toward them at most
+``target_rate_limit`` per step. Absolute targets keep the observation Markov without exposing the
+internal target (relative targets need it in the observation), and the rate limit keeps finger speeds
+those of a human hand: faster links are how PyBullet spins a cap that no finger turns.
+
+Episodes are truncated after ``episode_length`` steps. Stage 2 terminates when the bottle tips over
+(tilt > ``fall_tilt``) or is pushed away (> ``fall_distance``). Any non-finite physics state terminates
+the episode with ``info["physics_error"] = True``. Success: cap turned more than 4 rad; an honest success
+also needs >= 80 % of the rotation explained by a touching hand point, penetration < 5 mm and contact
+forces < 20 N over the episode (``honesty.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from scipy.spatial.transform import Rotation
+
+from vtao_lib.assets.bottles import make_bottle_set, select_bottles
+from vtao_lib.assets.hand_model import JOINT_LIMITS, TACTILE_SENSORS
+from vtao_lib.config import Config, load_config
+from vtao_lib.sim.camera import HeadCamera
+from vtao_lib.sim.honesty import HonestyTracker, honest_success
+from vtao_lib.sim.rewards import RewardInputs, quaternion_angle, reward_terms
+from vtao_lib.sim.scene import BottleCapScene
+
+OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state", "base_pose")
+DEFAULT_OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state")
+ACTION_DIM = 46  # 20 right-hand joints, 20 left-hand joints, 6 left-hand base DoF
+
+
+class BimanualBottleCapEnv(gym.Env):
+    """Two Shadow hands unscrew a bottle cap; see the module docstring for the MDP."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        stage: int = 1,
+        bottles: str | Sequence[int] = "seen",
+        image_size: int | None = None,
+        obs_keys: Sequence[str] = DEFAULT_OBS_KEYS,
+        episode_length: int | None = None,
+        render_mode: str | None = None,
+        config: Config | str | None = None,
+    ):
+        cfg = config if isinstance(config, Config) else load_config(config)
+        self.cfg = cfg.env
+        unknown = [k for k in obs_keys if k not in OBS_KEYS]
+        if unknown:
+            raise ValueError(f"obs_keys: unknown key {unknown[0]!r}; expected some of {list(OBS_KEYS)}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+        self.obs_keys = tuple(obs_keys)
+        self.image_size = int(image_size if image_size is not None else self.cfg.image_size)
+        if not 16 <= self.image_size <= 1024:
+            raise ValueError(f"image_size: expected 16..1024 px, got {self.image_size}")
+        self.episode_length = int(episode_length if episode_length is not None else self.cfg.episode_length)
+        self.render_mode = render_mode
+        self.stage = stage
+        all_bottles = make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
+        self.bottle_ids = select_bottles(_bottle_spec(bottles, cfg), all_bottles)
+        self.scene = BottleCapScene(self.cfg, stage, all_bottles)
+        self.camera = HeadCamera()
+        self.control_dt = 1.0 / self.cfg.physics.control_hz
+        self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        self.observation_space = spaces.Dict({k: _obs_space(k, self.image_size) for k in self.obs_keys})
+        self._bottle_size = np.zeros(3)
+
+    # ----- gymnasium API --------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        index = int(options.get("bottle", self.np_random.choice(self.bottle_ids)))
+        if index not in self.bottle_ids:
+            raise ValueError(f"options['bottle']: expected one of {self.bottle_ids}, got {index}")
+        self.scene.load_bottle(index)
+        self.scene.reset(self.np_random)
+        self._bottle_size = np.asarray(self.scene.bottle.size, dtype=np.float64)
+        self.t = 0
+        self.episode = HonestyTracker()
+        q_right, _ = self.scene.right.joint_state()
+        return self._observation(), self._info(self._quantities(0.0, False, q_right), {}, HonestyTracker())
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64).reshape(ACTION_DIM)
+        self.scene.apply_action(action)
+        measured = self.scene.step()
+        self.t += 1
+        q_right, _ = self.scene.right.joint_state()
+        quantities = self._quantities(measured.d_theta / self.control_dt, measured.c_flag, q_right)
+        terms = reward_terms(self.stage, quantities, self.cfg.reward)
+        self._merge(measured.tracker)
+        obs = self._observation()
+        physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(self.scene.cap_angle)
+        fell = self.stage == 2 and (quantities.d_qua > self.cfg.fall_tilt or quantities.d_o2i > self.cfg.fall_distance)
+        terminated = bool(physics_error or fell)
+        truncated = self.t >= self.episode_length
+        info = self._info(quantities, terms, measured.tracker)
+        info["physics_error"] = physics_error
+        info["bottle_fell"] = bool(fell)
+        reward = float(sum(terms.values())) if not physics_error else 0.0
+        if physics_error:
+            obs = {k: np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0).astype(v.dtype) for k, v in obs.items()}
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self.camera.render(self.image_size, self.scene.client)
+        return None
+
+    def close(self):
+        self.scene.close()
+
+    # ----- measurements -------------------------------------------------------------------------------
+    def _merge(self, step: HonestyTracker) -> None:
+        ep = self.episode
+        ep.explained += step.explained
+        ep.unexplained += step.unexplained
+        ep.max_penetration = max(ep.max_penetration, step.max_penetration)
+        ep.max_contact_force = max(ep.max_contact_force, step.max_contact_force)
+        ep.peak_cap_speed = max(ep.peak_cap_speed, step.peak_cap_speed)
+
+    def _quantities(self, v_c: float, c_flag: bool, q_right: np.ndarray) -> RewardInputs:
+        scene, bottle = self.scene, self.scene.bottle
+        pos, orn = scene.bottle_pose()
+        rot = Rotation.from_quat(orn).as_matrix()
+        palm = scene.left.palm_centre()
+        # d_h2b: palm to the nearest point of the body's axis segment (bottom to top of the body).
+        along = float(np.clip((palm - pos) @ rot[:, 2], 0.0, bottle.body_height))
+        d_h2b = float(np.linalg.norm(palm - (pos + along * rot[:, 2])))
+        tips = scene.right_fingertips(q_right)  # [5, 3]
+        target = scene.initial_left_palm + np.array([0.0, self.cfg.reward.left_target_offset_y, 0.0])
+        return RewardInputs(
+            d_h2b=d_h2b,
+            n_con=scene.left_links_on_body(),
+            a_c=scene.cap_angle,
+            v_c=v_c,
+            c_flag=c_flag,
+            d_fz=float(np.mean(np.abs(tips[:, 2] - scene.cap_top_z()))),
+            d_h2t=float(np.linalg.norm(palm - target)),
+            d_o2i=float(np.linalg.norm(pos - scene.initial_bottle_pos)),
+            d_qua=quaternion_angle(orn, scene.initial_bottle_orn),
+        )
+
+    def _info(self, q: RewardInputs, terms: dict, step: HonestyTracker) -> dict:
+        honesty, ep = self.cfg.honesty, self.episode
+        return {
+            "reward_terms": terms,
+            "cap_angle": q.a_c,
+            "cap_speed": q.v_c,
+            "success": q.a_c > honesty.success_angle,
+            "honest_success": honest_success(
+                q.a_c, ep, honesty.success_angle, honesty.min_explained_fraction,
+                honesty.max_penetration, honesty.max_contact_force,
+            ),  # fmt: skip
+            "cap_angle_explained": ep.explained,
+            "cap_angle_unexplained": ep.unexplained,
+            "explained_fraction": ep.explained_fraction,
+            "max_penetration": step.max_penetration,
+            "max_contact_force": step.max_contact_force,
+            "episode_max_penetration": ep.max_penetration,
+            "episode_max_contact_force": ep.max_contact_force,
+            "episode_peak_cap_speed": ep.peak_cap_speed,
+            "bottle": self.scene.bottle_index,
+        }
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        scene, obs = self.scene, {}
+        if "rgb" in self.obs_keys:
+            obs["rgb"] = self.camera.render(self.image_size, scene.client)
+        if "tactile" in self.obs_keys:
+            forces = np.concatenate([scene.right.tactile_forces(), scene.left.tactile_forces()])  # [40] N
+            obs["tactile"] = (forces > self.cfg.tactile_threshold).astype(np.float32)
+        if "joint_pos" in self.obs_keys or "joint_vel" in self.obs_keys:
+            (qr, vr), (ql, vl) = scene.right.joint_state(), scene.left.joint_state()
+            if "joint_pos" in self.obs_keys:
+                obs["joint_pos"] = np.concatenate([qr, ql]).astype(np.float32)
+            if "joint_vel" in self.obs_keys:
+                obs["joint_vel"] = np.concatenate([vr, vl]).astype(np.float32)
+        if "object_state" in self.obs_keys:
+            obs["object_state"] = self._object_state()
+        if "base_pose" in self.obs_keys:
+            obs["base_pose"] = scene.left.base_state().astype(np.float32)
+        return obs
+
+    def _object_state(self) -> np.ndarray:
+        """O [9]: bottle position and rotation vector in the camera frame, then width, height, depth."""
+        pos, orn = self.scene.bottle_pose()
+        cam_rot = self.camera.rotation()
+        rotvec = Rotation.from_matrix(cam_rot.T @ Rotation.from_quat(orn).as_matrix()).as_rotvec()
+        return np.concatenate([self.camera.world_to_camera(pos), rotvec, self._bottle_size]).astype(np.float32)
+
+
+def _bottle_spec(bottles: str | Sequence[int], cfg: Config) -> str | list[int]:
+    if isinstance(bottles, str):
+        named = {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
+        if bottles in named:
+            return list(named[bottles])
+        return bottles
+    return [int(b) for b in bottles]
+
+
+def _obs_space(key: str, image_size: int) -> spaces.Space:
+    n_tactile = 2 * len(TACTILE_SENSORS)
+    if key == "rgb":
+        return spaces.Box(0, 255, (image_size, image_size, 3), np.uint8)
+    if key == "tactile":
+        return spaces.Box(0.0, 1.0, (n_tactile,), np.float32)
+    if key == "joint_pos":
+        lo, hi = np.tile(JOINT_LIMITS[:, 0], 2), np.tile(JOINT_LIMITS[:, 1], 2)
+        return spaces.Box(lo.astype(np.float32) - 0.1, hi.astype(np.float32) + 0.1, (48,), np.float32)
+    if key == "joint_vel":
+        return spaces.Box(-np.inf, np.inf, (48,), np.float32)
+    if key == "object_state":
+        return spaces.Box(-np.inf, np.inf, (9,), np.float32)
+    return spaces.Box(-np.inf, np.inf, (6,), np.float32)  # base_pose

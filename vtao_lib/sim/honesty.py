@@ -1,0 +1,87 @@
+"""Is the cap's rotation explained by the hands? Physical-honesty bookkeeping of the bottle-cap task.
+
+PyBullet can spin the cap without a hand doing it (penetration recovery, friction that pushes the cap
+faster than the finger moves). Every physics substep the env asks: did a hand point touching the cap move
+with the cap's surface? A substep's rotation d_theta is *explained* when some touching hand point turns
+about the cap axis at least as fast as the cap, within ``slip_tolerance`` (rad/s): a finger may slide over
+a slower cap (kinetic friction drags it), but a cap that outruns every touching point is driven by
+something else. Rotation with no hand on the cap is unexplained.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def axial_speed(points: np.ndarray, velocities: np.ndarray, axis_point: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Angular speed about an axis of points moving with given velocities.
+
+    points, velocities: [N, 3] world positions (m) and velocities (m/s); axis_point: [3]; axis: [3] unit.
+    Returns [N] rad/s, positive counter-clockwise about ``axis``. A point on the axis gives 0.
+    """
+    radial = points - axis_point
+    radial = radial - np.outer(radial @ axis, axis)  # [N, 3] perpendicular to the axis
+    r2 = np.einsum("ij,ij->i", radial, radial)  # [N]
+    tangential = np.cross(axis, radial)  # [N, 3] direction of positive rotation, length r
+    with np.errstate(divide="ignore", invalid="ignore"):
+        omega = np.einsum("ij,ij->i", velocities, tangential) / r2
+    return np.where(r2 > 1e-10, omega, 0.0)
+
+
+def rotation_explained(d_theta: float, cap_speed: float, contact_speeds: np.ndarray, tolerance: float) -> bool:
+    """True when a touching hand point keeps up with the cap in the direction it turned.
+
+    d_theta: rad the cap turned this substep; cap_speed: its angular speed about its axis (rad/s);
+    contact_speeds: [N] angular speeds of the touching hand points about the same axis (rad/s).
+    """
+    if contact_speeds.size == 0:
+        return False
+    if d_theta >= 0.0:
+        return bool(np.any(contact_speeds >= cap_speed - tolerance))
+    return bool(np.any(contact_speeds <= cap_speed + tolerance))
+
+
+@dataclass
+class HonestyTracker:
+    """Per-episode sums and maxima: explained and unexplained rotation, penetration, force, cap speed."""
+
+    explained: float = 0.0  # rad of cap rotation explained by a touching hand point
+    unexplained: float = 0.0  # rad of cap rotation nothing on the hands explains
+    max_penetration: float = 0.0  # m, deepest hand-object penetration
+    max_contact_force: float = 0.0  # N, largest hand-object normal force
+    peak_cap_speed: float = 0.0  # rad/s, largest |cap speed| at a substep
+
+    def record(self, d_theta: float, explained: bool, penetration: float, force: float, cap_speed: float) -> None:
+        """Add one physics substep."""
+        if explained:
+            self.explained += d_theta
+        else:
+            self.unexplained += d_theta
+        self.max_penetration = max(self.max_penetration, penetration)
+        self.max_contact_force = max(self.max_contact_force, force)
+        self.peak_cap_speed = max(self.peak_cap_speed, abs(cap_speed))
+
+    @property
+    def explained_fraction(self) -> float:
+        """Explained share of the net rotation (1 when the cap did not turn)."""
+        total = self.explained + self.unexplained
+        return 1.0 if abs(total) < 1e-9 else self.explained / total
+
+
+def honest_success(
+    cap_angle: float,
+    tracker: HonestyTracker,
+    success_angle: float,
+    min_explained_fraction: float,
+    max_penetration: float,
+    max_contact_force: float,
+) -> bool:
+    """Success (cap beyond ``success_angle``) that the hands explain, without penetration or crushing."""
+    return (
+        cap_angle > success_angle
+        and tracker.explained_fraction >= min_explained_fraction
+        and tracker.max_penetration < max_penetration
+        and tracker.max_contact_force < max_contact_force
+    )

@@ -1,0 +1,421 @@
+"""The PyBullet scene of the bimanual bottle-cap task: table, bottle with a revolute cap, two Shadow hands.
+
+World frame: the bottle stands at the origin on a table whose top is z = 0; the person (and the head
+camera) is at -x looking along +x; the left hand waits on the person's left (+y), the right hand hangs
+over the cap with its fingers down. One ``BottleCapScene`` owns one PyBullet DIRECT client.
+
+Control: every control step the hand joint targets move toward the commanded ones by at most
+``target_rate_limit`` (base targets by ``base_rate_limit``); the motors hold them with
+``position_gain``, torque limits and a motor speed limit (``finger_max_speed``), then the physics runs
+``physics_hz / control_hz`` substeps. Each substep measures the cap's rotation and whether a touching hand
+point explains it (``honesty``), the deepest hand-object penetration and the largest contact force.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from vtao_lib.assets.bottle_urdf import load_bottle_urdf, write_bottle_urdf
+from vtao_lib.assets.bottles import Bottle
+from vtao_lib.assets.hand_model import (
+    ACTUATED_JOINT_NAMES,
+    BASE_JOINT_NAMES,
+    COUPLED_JOINTS,
+    FINGERTIP_LINKS,
+    JOINT_LIMITS,
+    JOINT_NAMES,
+    KEYPOINT_NAMES,
+    LINK_NAMES,
+    SIDE_PREFIX,
+    TACTILE_SENSORS,
+    keypoints,
+)
+from vtao_lib.assets.hand_urdf import write_hand_urdf
+from scipy.spatial.transform import Rotation
+
+from vtao_lib.config import EnvConfig
+from vtao_lib.sim.honesty import HonestyTracker, axial_speed, rotation_explained
+
+# Right hand: forearm frame -> world. Fingers (+z local) point down (-z world), the palm (-y local)
+# faces the person (-x world), so the head camera sees the palm side and the fingertips.
+RIGHT_HAND_ROTATION = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+# Left hand: fingers (+z local) point forward (+x world), the palm (-y local) faces the bottle (-y world),
+# its thumb (-x local) is on top (+z world).
+LEFT_HAND_ROTATION = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+
+# Pre-grasp joint angles (rad) in JOINT_NAMES order, before jitter.
+RIGHT_PREGRASP = {
+    "FFJ2": 0.35, "FFJ1": 0.35, "FFJ0": 0.35, "MFJ2": 0.35, "MFJ1": 0.35, "MFJ0": 0.35,
+    "RFJ2": 0.35, "RFJ1": 0.35, "RFJ0": 0.35, "LFJ3": 0.35, "LFJ1": 0.35, "LFJ0": 0.35,
+    "THJ4": 0.9, "THJ3": 0.9, "THJ2": 0.1, "THJ1": 0.2, "THJ0": 0.2,
+}  # fmt: skip
+LEFT_PREGRASP = {
+    "FFJ2": 0.2, "FFJ1": 0.2, "FFJ0": 0.2, "MFJ2": 0.2, "MFJ1": 0.2, "MFJ0": 0.2,
+    "RFJ2": 0.2, "RFJ1": 0.2, "RFJ0": 0.2, "LFJ3": 0.2, "LFJ1": 0.2, "LFJ0": 0.2,
+    "THJ4": 0.6, "THJ3": 0.6, "THJ1": 0.2, "THJ0": 0.2,
+}  # fmt: skip
+
+FINGER_LINKS = frozenset(LINK_NAMES) - {"forearm", "wrist", "palm"}
+TIP_KEYPOINTS = [KEYPOINT_NAMES.index(f"{d}_tip") for d in ("th", "ff", "mf", "rf", "lf")]
+PALM_CENTRE_LOCAL = np.array([0.0, -0.011, 0.035])  # m, palm surface centre in the palm link frame
+RIGHT_GRASP_GAP = 0.006  # m, fingertip height above the cap's top face in the pre-grasp
+LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
+
+
+@dataclass
+class StepMeasurement:
+    """What one control step measured (world frame, SI units)."""
+
+    d_theta: float  # rad the cap turned relative to the body
+    c_flag: bool  # the right hand touched the cap in some substep
+    tracker: HonestyTracker  # this step's substeps only
+
+
+def _pregrasp_vector(pose: dict[str, float]) -> np.ndarray:
+    q = np.array([pose.get(name, 0.0) for name in JOINT_NAMES])  # [24]
+    return np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+
+
+class BottleCapScene:
+    """Bodies, motors and per-substep measurements of the task; no rewards, no gymnasium."""
+
+    def __init__(self, cfg: EnvConfig, stage: int, bottles: list[Bottle]):
+        if stage not in (1, 2):
+            raise ValueError(f"stage: expected 1 (bottle fixed) or 2 (bottle free), got {stage!r}")
+        self.cfg, self.phys, self.stage, self.bottles = cfg, cfg.physics, stage, bottles
+        self.substeps = self.phys.physics_hz // self.phys.control_hz
+        self.dt = 1.0 / self.phys.physics_hz
+        self._asset_dir = tempfile.TemporaryDirectory(prefix="vtao_assets_")
+        self.client = p.connect(p.DIRECT)
+        self._setup_world()
+        self.right = self._load_hand("right", floating_base=False)
+        self.left = self._load_hand("left", floating_base=True)
+        self.bottle_index: int | None = None
+        self.bottle_id = -1
+
+    # ----- construction -------------------------------------------------------------------------------
+    def _setup_world(self) -> None:
+        c = self.client
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=self.dt,
+            numSolverIterations=self.phys.solver_iterations,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
+        half = [0.4, 0.4, 0.02]
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.55, 0.45, 0.35, 1], physicsClientId=c)
+        self.table_id = p.createMultiBody(0, col, vis, basePosition=[0, 0, -half[2]], physicsClientId=c)
+        p.changeDynamics(self.table_id, -1, lateralFriction=self.phys.lateral_friction, physicsClientId=c)
+
+    def _load_hand(self, side: str, floating_base: bool) -> _Hand:
+        path = write_hand_urdf(side, Path(self._asset_dir.name) / f"{side}_hand.urdf", floating_base=floating_base)
+        flags = p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT if self.phys.hand_self_collision else 0
+        body = p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=self.client)
+        return _Hand(body, side, self)
+
+    def load_bottle(self, index: int) -> None:
+        """Put bottle ``index`` of the set on the table (fixed in stage 1), replacing the current one."""
+        if index == self.bottle_index:
+            return
+        if self.bottle_id >= 0:
+            p.removeBody(self.bottle_id, physicsClientId=self.client)
+        bottle = self.bottles[index]
+        out = Path(self._asset_dir.name) / bottle.name
+        path = write_bottle_urdf(bottle, out, body_mass=self.phys.bottle_mass, cap_mass=self.phys.cap_mass)
+        self.bottle_id = load_bottle_urdf(
+            path, fixed_base=self.stage == 1, cap_friction_torque=self.phys.cap_joint_friction, client=self.client
+        )
+        self.bottle_index, self.bottle, self.cap_link = index, bottle, 0
+        self._bottle_com = np.asarray(p.getDynamicsInfo(self.bottle_id, -1, physicsClientId=self.client)[3])
+        for link in (-1, self.cap_link):
+            p.changeDynamics(
+                self.bottle_id, link, lateralFriction=self.phys.lateral_friction, linearDamping=0.0,
+                angularDamping=0.0, physicsClientId=self.client,
+            )  # fmt: skip
+
+    # ----- reset ---------------------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator) -> None:
+        """Bottle upright at the origin, cap at angle 0, both hands in jittered pre-grasp poses."""
+        c = self.client
+        # PyBullet places the base's centre of mass: put the bottle frame at the origin.
+        p.resetBasePositionAndOrientation(self.bottle_id, self._bottle_com.tolist(), [0, 0, 0, 1], physicsClientId=c)
+        p.resetBaseVelocity(self.bottle_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        p.resetJointState(self.bottle_id, 0, 0.0, 0.0, physicsClientId=c)
+        noise = self.cfg.init_joint_noise
+        for hand, pose in ((self.right, RIGHT_PREGRASP), (self.left, LEFT_PREGRASP)):
+            q = _pregrasp_vector(pose) + rng.uniform(-noise, noise, size=len(JOINT_NAMES))
+            hand.reset_joints(np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]))
+        self._place_right_hand()
+        base = np.zeros(len(BASE_JOINT_NAMES))
+        base[:3] = rng.uniform(-self.cfg.init_base_noise, self.cfg.init_base_noise, size=3)
+        self._place_left_hand()
+        self.left.reset_base(base)
+        self.cap_angle = 0.0
+        self.initial_bottle_pos = np.zeros(3)
+        self.initial_bottle_orn = np.array([0.0, 0.0, 0.0, 1.0])
+        self.initial_left_palm = self.left.palm_centre()
+
+    def _place_right_hand(self) -> None:
+        """Fixed base such that the thumb and middle fingertips straddle the cap just above its top."""
+        tips = self.right.fingertips_local(self.right.targets)  # [5, 3] in the forearm frame
+        grip = 0.5 * (tips[0] + tips[2])  # thumb and middle finger
+        top = self.bottle.cap_joint_xyz + np.array([0.0, 0.0, self.bottle.cap_height + RIGHT_GRASP_GAP])
+        pos = top - RIGHT_HAND_ROTATION @ grip
+        self.right.set_root_pose(pos, RIGHT_HAND_ROTATION)
+
+    def _place_left_hand(self) -> None:
+        """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""
+        palm = self.left.palm_centre_local()  # [3] in the forearm frame with the base joints at 0
+        target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, 0.4 * self.bottle.body_height])
+        self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
+
+    # ----- control and physics -------------------------------------------------------------------------
+    def apply_action(self, action: np.ndarray) -> None:
+        """action: [46] in [-1, 1]: 20 right joints, 20 left joints, 6 left base DoF (absolute targets)."""
+        self.right.command(action[:20])
+        self.left.command(action[20:40], action[40:46])
+
+    def step(self) -> StepMeasurement:
+        """Run one control step of physics substeps and measure it."""
+        tracker = HonestyTracker()
+        c_flag = False
+        start = self.cap_angle
+        for _ in range(self.substeps):
+            before = self._cap_joint_angle()
+            p.stepSimulation(physicsClientId=self.client)
+            after, cap_speed = self._cap_joint_state()
+            d_theta = after - before
+            touched = self._measure_contacts(d_theta, cap_speed, tracker)
+            c_flag |= touched
+            self.cap_angle += d_theta
+        return StepMeasurement(self.cap_angle - start, c_flag, tracker)
+
+    def _cap_joint_angle(self) -> float:
+        return p.getJointState(self.bottle_id, 0, physicsClientId=self.client)[0]
+
+    def _cap_joint_state(self) -> tuple[float, float]:
+        """Cap angle relative to the body and its angular speed about the (world) cap axis."""
+        angle, speed = p.getJointState(self.bottle_id, 0, physicsClientId=self.client)[:2]
+        if self.stage == 2:
+            axis = self.cap_axis()
+            speed += float(np.dot(p.getBaseVelocity(self.bottle_id, physicsClientId=self.client)[1], axis))
+        return angle, speed
+
+    def _measure_contacts(self, d_theta: float, cap_speed: float, tracker: HonestyTracker) -> bool:
+        """Penetration, force and the honesty of this substep's rotation; returns right-hand-on-cap."""
+        c = self.client
+        deepest, strongest = 0.0, 0.0
+        cap_points, cap_hands, cap_links = [], [], []
+        right_on_cap = False
+        for hand in (self.right, self.left):
+            for contact in p.getContactPoints(bodyA=hand.body, bodyB=self.bottle_id, physicsClientId=c):
+                deepest = max(deepest, -contact[8])
+                strongest = max(strongest, contact[9])
+                if contact[4] == self.cap_link:
+                    cap_points.append(contact[5])
+                    cap_hands.append(hand.body)
+                    cap_links.append(contact[3])
+                    right_on_cap |= hand is self.right
+        explained = False
+        if abs(d_theta) > 1e-9 and cap_points:
+            points = np.asarray(cap_points)  # [N, 3]
+            velocities = np.array(
+                [_point_velocity(b, link, pt, c) for b, link, pt in zip(cap_hands, cap_links, points, strict=True)]
+            )  # [N, 3]
+            origin, axis = self.cap_axis_point(), self.cap_axis()
+            speeds = axial_speed(points, velocities, origin, axis)
+            explained = rotation_explained(d_theta, cap_speed, speeds, self.cfg.honesty.slip_tolerance)
+        tracker.record(d_theta, explained or abs(d_theta) <= 1e-9, deepest, strongest, cap_speed)
+        return right_on_cap
+
+    # ----- geometry queries ----------------------------------------------------------------------------
+    def bottle_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bottle frame origin (bottom centre, m) and orientation quaternion (x, y, z, w)."""
+        com, orn = p.getBasePositionAndOrientation(self.bottle_id, physicsClientId=self.client)
+        rot = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        return np.asarray(com) - rot @ self._bottle_com, np.asarray(orn)
+
+    def cap_axis(self) -> np.ndarray:
+        """World direction of the cap joint axis (the bottle's +z)."""
+        _, orn = self.bottle_pose()
+        return np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2]
+
+    def cap_axis_point(self) -> np.ndarray:
+        """A world point on the cap joint axis (the centre of the cap's bottom face)."""
+        pos, orn = self.bottle_pose()
+        rot = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        return pos + rot @ self.bottle.cap_joint_xyz
+
+    def cap_top_z(self) -> float:
+        """World height of the cap's top face centre."""
+        return float(self.cap_axis_point()[2] + self.cap_axis()[2] * self.bottle.cap_height)
+
+    def right_fingertips(self, q_right: np.ndarray) -> np.ndarray:
+        """[5, 3] world fingertip points of the right hand at joint angles q_right [24]."""
+        pos, rot = self.right.root_frame()
+        return pos + self.right.fingertips_local(q_right) @ rot.T
+
+    def left_links_on_body(self) -> int:
+        """N_con: left-hand links touching the bottle body (not the cap)."""
+        contacts = p.getContactPoints(bodyA=self.left.body, bodyB=self.bottle_id, linkIndexB=-1, physicsClientId=self.client)
+        return len({contact[3] for contact in contacts})
+
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
+        self._asset_dir.cleanup()
+
+
+def _point_velocity(body: int, link: int, point: np.ndarray, client: int) -> np.ndarray:
+    """World velocity (m/s) of a point fixed to a link."""
+    state = p.getLinkState(body, link, computeLinkVelocity=1, physicsClientId=client)
+    com, lin, ang = np.asarray(state[0]), np.asarray(state[6]), np.asarray(state[7])
+    return lin + np.cross(ang, point - com)
+
+
+class _Hand:
+    """Joint bookkeeping and motors of one hand in a scene."""
+
+    def __init__(self, body: int, side: str, scene: BottleCapScene):
+        self.body, self.side, self.scene, self.client = body, side, scene, scene.client
+        prefix = SIDE_PREFIX[side]
+        index = {p.getJointInfo(body, j, physicsClientId=self.client)[1].decode(): j for j in range(p.getNumJoints(body, physicsClientId=self.client))}
+        links = {p.getJointInfo(body, j, physicsClientId=self.client)[12].decode(): j for j in range(p.getNumJoints(body, physicsClientId=self.client))}
+        self.joints = np.array([index[prefix + n] for n in JOINT_NAMES])  # [24] PyBullet joint indices
+        self.actuated = np.array([JOINT_NAMES.index(n) for n in ACTUATED_JOINT_NAMES])  # [20] into JOINT_NAMES
+        self.coupled = np.array([[JOINT_NAMES.index(j0), JOINT_NAMES.index(j1)] for j0, j1 in COUPLED_JOINTS.items()])
+        self.floating = (prefix + BASE_JOINT_NAMES[0]) in index
+        self.base_joints = np.array([index[prefix + n] for n in BASE_JOINT_NAMES]) if self.floating else np.zeros(0, int)
+        self.palm_link = links[prefix + "palm"]
+        self.tip_links = [links[prefix + name] for name in FINGERTIP_LINKS]
+        self.sensor_of_link = {links[prefix + link]: s for s, (_, names) in enumerate(TACTILE_SENSORS) for link in names}
+        self.targets = np.zeros(len(JOINT_NAMES))
+        self.base_targets = np.zeros(len(BASE_JOINT_NAMES))
+        self.base_home = np.zeros(len(BASE_JOINT_NAMES))
+        self._configure_dynamics(links, prefix)
+
+    def _configure_dynamics(self, links: dict[str, int], prefix: str) -> None:
+        """Friction on every link; finger links get ``finger_inertia_scale`` times their inertia."""
+        phys, c = self.scene.phys, self.client
+        for name, link in links.items():
+            p.changeDynamics(self.body, link, lateralFriction=phys.lateral_friction, physicsClientId=c)
+            if name.removeprefix(prefix) in FINGER_LINKS:
+                inertia = p.getDynamicsInfo(self.body, link, physicsClientId=c)[2]
+                scaled = [phys.finger_inertia_scale * i for i in inertia]
+                p.changeDynamics(self.body, link, localInertiaDiagonal=scaled, physicsClientId=c)
+
+    # poses
+    def reset_joints(self, q: np.ndarray) -> None:
+        """q: [24] hand joint angles; targets follow."""
+        for j, angle in zip(self.joints, q, strict=True):
+            p.resetJointState(self.body, int(j), float(angle), 0.0, physicsClientId=self.client)
+        self.targets = q.copy()
+        self._send_joint_targets()
+
+    def reset_base(self, base: np.ndarray) -> None:
+        """base: [6] left base joint values (m, rad); they become the home of the base actions."""
+        for j, value in zip(self.base_joints, base, strict=True):
+            p.resetJointState(self.body, int(j), float(value), 0.0, physicsClientId=self.client)
+        self.base_home = base.copy()
+        self.base_targets = base.copy()
+        self._send_base_targets()
+
+    def set_root_pose(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Place the fixed root link frame (forearm, or base anchor) at a world pose."""
+        quat = _matrix_to_quaternion(rotation)
+        # PyBullet places the base centre of mass; shift by the root's inertial offset.
+        com_local = np.asarray(p.getDynamicsInfo(self.body, -1, physicsClientId=self.client)[3])
+        p.resetBasePositionAndOrientation(self.body, (position + rotation @ com_local).tolist(), quat, physicsClientId=self.client)
+
+    # control
+    def command(self, joint_action: np.ndarray, base_action: np.ndarray | None = None) -> None:
+        """joint_action: [20] in [-1, 1] mapped onto the joint ranges; base_action: [6] around home."""
+        phys = self.scene.phys
+        lo, hi = JOINT_LIMITS[self.actuated, 0], JOINT_LIMITS[self.actuated, 1]
+        desired = lo + 0.5 * (np.clip(joint_action, -1, 1) + 1.0) * (hi - lo)  # [20]
+        current = self.targets[self.actuated]
+        self.targets[self.actuated] = current + np.clip(desired - current, -phys.target_rate_limit, phys.target_rate_limit)
+        self.targets[self.coupled[:, 0]] = self.targets[self.coupled[:, 1]]
+        self._send_joint_targets()
+        if base_action is not None:
+            span = np.array([phys.base_reach] * 3 + [phys.base_turn] * 3)
+            desired_base = self.base_home + np.clip(base_action, -1, 1) * span
+            step = np.clip(desired_base - self.base_targets, -phys.base_rate_limit, phys.base_rate_limit)
+            self.base_targets = self.base_targets + step
+            self._send_base_targets()
+
+    def _send_joint_targets(self) -> None:
+        phys, c = self.scene.phys, self.client
+        for k, j in enumerate(self.joints):
+            force = phys.wrist_force if k < 2 else phys.finger_force
+            p.setJointMotorControl2(
+                self.body, int(j), p.POSITION_CONTROL, targetPosition=float(self.targets[k]), force=force,
+                positionGain=phys.position_gain, maxVelocity=phys.finger_max_speed, physicsClientId=c,
+            )  # fmt: skip
+
+    def _send_base_targets(self) -> None:
+        phys, c = self.scene.phys, self.client
+        for k, j in enumerate(self.base_joints):
+            force = phys.base_force if k < 3 else phys.base_torque
+            p.setJointMotorControl2(
+                self.body, int(j), p.POSITION_CONTROL, targetPosition=float(self.base_targets[k]), force=force,
+                positionGain=phys.position_gain, physicsClientId=c,
+            )  # fmt: skip
+
+    # readouts
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles [24] (rad) and velocities [24] (rad/s) in JOINT_NAMES order."""
+        states = p.getJointStates(self.body, self.joints.tolist(), physicsClientId=self.client)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+    def base_state(self) -> np.ndarray:
+        """Left base joint values [6] (m, rad)."""
+        states = p.getJointStates(self.body, self.base_joints.tolist(), physicsClientId=self.client)
+        return np.array([s[0] for s in states])
+
+    def tactile_forces(self) -> np.ndarray:
+        """[20] summed normal force (N) on each sensor's links from contacts with other bodies."""
+        forces = np.zeros(len(TACTILE_SENSORS))
+        for contact in p.getContactPoints(bodyA=self.body, physicsClientId=self.client):
+            if contact[2] == self.body:
+                continue
+            sensor = self.sensor_of_link.get(contact[3])
+            if sensor is not None:
+                forces[sensor] += contact[9]
+        return forces
+
+    def palm_centre(self) -> np.ndarray:
+        """World position of the palm surface centre."""
+        state = p.getLinkState(self.body, self.palm_link, computeForwardKinematics=1, physicsClientId=self.client)
+        rot = np.asarray(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        return np.asarray(state[4]) + rot @ PALM_CENTRE_LOCAL
+
+    def root_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """World position [3] and rotation [3, 3] of the root link frame."""
+        pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        com_local = np.asarray(p.getDynamicsInfo(self.body, -1, physicsClientId=self.client)[3])
+        rot = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        return np.asarray(pos) - rot @ com_local, rot
+
+    def fingertips_local(self, q: np.ndarray) -> np.ndarray:
+        """[5, 3] fingertip points (thumb, ff, mf, rf, lf) in the forearm frame for joint angles q [24]."""
+        return keypoints(q, self.side)[TIP_KEYPOINTS]
+
+    def palm_centre_local(self) -> np.ndarray:
+        """[3] palm surface centre in the root frame at the current joint angles."""
+        pos, rot = self.root_frame()
+        return (self.palm_centre() - pos) @ rot
+
+
+def _matrix_to_quaternion(rot: np.ndarray) -> list[float]:
+    """3x3 rotation matrix -> PyBullet quaternion (x, y, z, w)."""
+    return Rotation.from_matrix(rot).as_quat().tolist()
