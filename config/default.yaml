@@ -20,15 +20,16 @@ env:
     hand_self_collision: false
     finger_force: 0.6          # N·m
     wrist_force: 2.0           # N·m
-    base_force: 100.0          # N
+    base_force: 20.0           # N (the hand weighs about 1.2 kg)
     base_torque: 10.0          # N·m
     position_gain: 0.2
     finger_max_speed: 4.0      # rad/s, through the motor (not Bullet's maxJointVelocity)
+    finger_action_window: 0.6  # rad: finger targets span the pre-grasp pose +- 0.6 (clipped to limits)
     target_rate_limit: 0.15    # rad per control step (4.5 rad/s at 30 Hz)
     base_rate_limit: 0.01      # m (or rad) per control step
-    finger_inertia_scale: 10.0
+    finger_inertia_scale: 3.0
     lateral_friction: 1.0
-    cap_joint_friction: 0.02   # N·m
+    cap_joint_friction: 0.1    # N·m: a loosened cap; random rubbing does not turn it far
     base_reach: 0.08           # m: left base targets span the initial pose +- 8 cm
     base_turn: 0.4             # rad
     cap_mass: 0.02             # kg
@@ -59,8 +60,8 @@ bottles:
   unseen: [10, 11, 12, 13, 14]
 
 learnability:
-  stage1_timesteps: 300000
-  stage2_timesteps: 200000
+  stage1_timesteps: 120000
+  stage2_timesteps: 60000
   n_envs: 2
   n_steps: 256
   batch_size: 256
@@ -71,8 +72,8 @@ learnability:
   clip_range: 0.2
   net_arch: [256, 256, 128]
   log_std_init: -0.5
-  eval_episodes: 20
-  eval_every: 50000
+  eval_episodes: 10
+  eval_every: 40000
 
 task_figures:
   image_sizes: [224, 96]

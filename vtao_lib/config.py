@@ -50,6 +50,7 @@ class PhysicsConfig:
     base_torque: float = _f(lo=0.1, hi=500.0, doc="left-hand base revolute torque limit, N·m")
     position_gain: float = _f(lo=0.001, hi=1.0, doc="PyBullet position-control gain of the hand motors")
     finger_max_speed: float = _f(lo=0.1, hi=50.0, doc="motor speed limit of hand joints, rad/s")
+    finger_action_window: float = _f(lo=0.01, hi=3.2, doc="finger targets span the pre-grasp +- this, rad")
     target_rate_limit: float = _f(lo=0.005, hi=3.0, doc="largest change of a joint target per step, rad")
     base_rate_limit: float = _f(lo=0.0005, hi=0.2, doc="largest change of a base target per step, m or rad")
     finger_inertia_scale: float = _f(lo=1.0, hi=100.0, doc="armature-like scale of finger link inertia")
@@ -205,7 +206,11 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
 def _deep_merge(base: dict, top: dict) -> dict:
     out = dict(base)
     for key, value in top.items():
-        out[key] = _deep_merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+        out[key] = (
+            _deep_merge(out[key], value)
+            if isinstance(value, dict) and isinstance(out.get(key), dict)
+            else value
+        )
     return out
 
 

@@ -11,8 +11,10 @@ Frames (hand base = forearm frame, at q = 0):
   towards -y); +y is the back of the hand;
 - right hand: thumb and first finger on +x, little finger on -x; left hand: thumb on -x;
 - the forearm origin is 0.256 m before the wrist joint WRJ1 (wrist link origin at (0, 0, 0.256)); the palm
-  link origin (WRJ0) is at (0, 0, 0.290); the forearm geometry (cylinders of radius 0.068 and 0.04, axis
-  along z through (0, 0.01)) spans z = 0.04 .. 0.245; the base's centre of mass is not at its origin.
+  link origin (WRJ0) is at (0, 0, 0.290); the forearm geometry (one cylinder of radius 0.03 on the z axis)
+  spans z = 0.04 .. 0.245; the base's centre of mass is not at its origin. The forearm is slimmer than the
+  Shadow motor forearm (radius 0.068): a person's wrist-end forearm, so that the left forearm neither hits
+  the bottle in the pre-grasp nor hides the scene from the head camera.
 - the left hand is the mirror image of the right hand through the forearm frame's y-z plane (x = 0,
   the plane spanned by the finger direction and the palm normal): for the same q its link positions are
   those of the right hand with x negated, and its link rotations are ``MIRROR @ R @ MIRROR``.
@@ -156,10 +158,7 @@ def _thumb() -> list[LinkSpec]:
 
 def _right_hand() -> tuple[LinkSpec, ...]:
     """The right-hand table; links after the root are in JOINT_NAMES order."""
-    forearm = (
-        Shape("cylinder", (0.068, 0.085), (0.0, 0.01, 0.125)),
-        Shape("cylinder", (0.04, 0.0175), (0.0, 0.01, 0.2275)),
-    )
+    forearm = (Shape("cylinder", (0.03, 0.1025), (0.0, 0.0, 0.1425)),)
     wrist = (Shape("capsule", (0.015, 0.01), quat=(_HALF_SQRT2, _HALF_SQRT2, 0.0, 0.0)),)  # axis along y
     palm = (
         Shape("box", (0.032, 0.0111, 0.049), (0.011, 0.0, 0.038)),

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as p
 
-EYE = np.array([-0.32, -0.04, 0.42])  # m, world; a seated person's head behind the table
+EYE = np.array([-0.30, -0.12, 0.40])  # m, world; a seated person's head behind the table
 TARGET = np.array([0.0, 0.02, 0.08])  # m, world; between the bottle and the hands
 UP = np.array([0.0, 0.0, 1.0])
 FOV_DEG = 55.0

@@ -2,8 +2,9 @@
 
 Stage 1 fixes the bottle body to the table (sub-skill learning), stage 2 releases it (collaborative
 learning); each stage has the paper's reward (``rewards.py``). Actions are absolute joint targets: each
-of the 40 finger components maps [-1, 1] onto its joint's range and each of the 6 left-base components
-onto the initial base pose +- ``base_reach`` / ``base_turn``; the targets move toward them at most
+of the 40 finger components maps [-1, 1] onto its joint's pre-grasp angle +- ``finger_action_window``
+(clipped to the joint limits), each of the 6 left-base components onto the initial base pose
++- ``base_reach`` / ``base_turn``; the targets move toward them at most
 ``target_rate_limit`` per step. Absolute targets keep the observation Markov without exposing the
 internal target (relative targets need it in the observation), and the rate limit keeps finger speeds
 those of a human hand: faster links are how PyBullet spins a cap that no finger turns.
@@ -98,18 +99,26 @@ class BimanualBottleCapEnv(gym.Env):
         q_right, _ = self.scene.right.joint_state()
         quantities = self._quantities(measured.d_theta / self.control_dt, measured.c_flag, q_right)
         terms = reward_terms(self.stage, quantities, self.cfg.reward)
-        self._merge(measured.tracker)
+        self.episode.merge(measured.tracker)
         obs = self._observation()
-        physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(self.scene.cap_angle)
-        fell = self.stage == 2 and (quantities.d_qua > self.cfg.fall_tilt or quantities.d_o2i > self.cfg.fall_distance)
+        physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(
+            self.scene.cap_angle
+        )
+        fell = self.stage == 2 and (
+            quantities.d_qua > self.cfg.fall_tilt or quantities.d_o2i > self.cfg.fall_distance
+        )
         terminated = bool(physics_error or fell)
         truncated = self.t >= self.episode_length
         info = self._info(quantities, terms, measured.tracker)
         info["physics_error"] = physics_error
         info["bottle_fell"] = bool(fell)
+        if terminated or truncated:
+            info["episode_summary"] = self._episode_summary(info)
         reward = float(sum(terms.values())) if not physics_error else 0.0
         if physics_error:
-            obs = {k: np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0).astype(v.dtype) for k, v in obs.items()}
+            obs = {
+                k: np.nan_to_num(v, nan=0.0, posinf=0.0, neginf=0.0).astype(v.dtype) for k, v in obs.items()
+            }
         return obs, reward, terminated, truncated, info
 
     def render(self):
@@ -121,14 +130,6 @@ class BimanualBottleCapEnv(gym.Env):
         self.scene.close()
 
     # ----- measurements -------------------------------------------------------------------------------
-    def _merge(self, step: HonestyTracker) -> None:
-        ep = self.episode
-        ep.explained += step.explained
-        ep.unexplained += step.unexplained
-        ep.max_penetration = max(ep.max_penetration, step.max_penetration)
-        ep.max_contact_force = max(ep.max_contact_force, step.max_contact_force)
-        ep.peak_cap_speed = max(ep.peak_cap_speed, step.peak_cap_speed)
-
     def _quantities(self, v_c: float, c_flag: bool, q_right: np.ndarray) -> RewardInputs:
         scene, bottle = self.scene, self.scene.bottle
         pos, orn = scene.bottle_pose()
@@ -159,8 +160,12 @@ class BimanualBottleCapEnv(gym.Env):
             "cap_speed": q.v_c,
             "success": q.a_c > honesty.success_angle,
             "honest_success": honest_success(
-                q.a_c, ep, honesty.success_angle, honesty.min_explained_fraction,
-                honesty.max_penetration, honesty.max_contact_force,
+                q.a_c,
+                ep,
+                honesty.success_angle,
+                honesty.min_explained_fraction,
+                honesty.max_penetration,
+                honesty.max_contact_force,
             ),  # fmt: skip
             "cap_angle_explained": ep.explained,
             "cap_angle_unexplained": ep.unexplained,
@@ -169,8 +174,27 @@ class BimanualBottleCapEnv(gym.Env):
             "max_contact_force": step.max_contact_force,
             "episode_max_penetration": ep.max_penetration,
             "episode_max_contact_force": ep.max_contact_force,
+            "episode_peak_contact_force": ep.peak_contact_force,
             "episode_peak_cap_speed": ep.peak_cap_speed,
             "bottle": self.scene.bottle_index,
+        }
+
+    def _episode_summary(self, info: dict) -> dict:
+        """The episode's outcome as evaluation counts it: the state at its last step, maxima over it."""
+        ep = self.episode
+        return {
+            "bottle": self.scene.bottle_index,
+            "steps": self.t,
+            "cap_angle": info["cap_angle"],
+            "success": info["success"],
+            "honest_success": info["honest_success"],
+            "explained_fraction": ep.explained_fraction,
+            "max_penetration": ep.max_penetration,
+            "max_contact_force": ep.max_contact_force,
+            "peak_contact_force": ep.peak_contact_force,
+            "peak_cap_speed": ep.peak_cap_speed,
+            "bottle_fell": info["bottle_fell"],
+            "physics_error": info["physics_error"],
         }
 
     def _observation(self) -> dict[str, np.ndarray]:
@@ -197,7 +221,9 @@ class BimanualBottleCapEnv(gym.Env):
         pos, orn = self.scene.bottle_pose()
         cam_rot = self.camera.rotation()
         rotvec = Rotation.from_matrix(cam_rot.T @ Rotation.from_quat(orn).as_matrix()).as_rotvec()
-        return np.concatenate([self.camera.world_to_camera(pos), rotvec, self._bottle_size]).astype(np.float32)
+        return np.concatenate([self.camera.world_to_camera(pos), rotvec, self._bottle_size]).astype(
+            np.float32
+        )
 
 
 def _bottle_spec(bottles: str | Sequence[int], cfg: Config) -> str | list[int]:

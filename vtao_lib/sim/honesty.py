@@ -6,6 +6,11 @@ with the cap's surface? A substep's rotation d_theta is *explained* when some to
 about the cap axis at least as fast as the cap, within ``slip_tolerance`` (rad/s): a finger may slide over
 a slower cap (kinetic friction drags it), but a cap that outruns every touching point is driven by
 something else. Rotation with no hand on the cap is unexplained.
+
+Contact force is the normal force on one hand link from the bottle, summed over its contact points and
+averaged over a control step (1/30 s): what a fingertip force sensor reports. The solver's single-substep
+impulse peaks (a link arriving at the cap at 0.3 m/s gives some 100 N for 2 ms) are kept separately as
+``peak_contact_force`` and not judged; a finger that keeps crushing the cap is caught by the mean.
 """
 
 from __future__ import annotations
@@ -15,7 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 
-def axial_speed(points: np.ndarray, velocities: np.ndarray, axis_point: np.ndarray, axis: np.ndarray) -> np.ndarray:
+def axial_speed(
+    points: np.ndarray, velocities: np.ndarray, axis_point: np.ndarray, axis: np.ndarray
+) -> np.ndarray:
     """Angular speed about an axis of points moving with given velocities.
 
     points, velocities: [N, 3] world positions (m) and velocities (m/s); axis_point: [3]; axis: [3] unit.
@@ -30,7 +37,9 @@ def axial_speed(points: np.ndarray, velocities: np.ndarray, axis_point: np.ndarr
     return np.where(r2 > 1e-10, omega, 0.0)
 
 
-def rotation_explained(d_theta: float, cap_speed: float, contact_speeds: np.ndarray, tolerance: float) -> bool:
+def rotation_explained(
+    d_theta: float, cap_speed: float, contact_speeds: np.ndarray, tolerance: float
+) -> bool:
     """True when a touching hand point keeps up with the cap in the direction it turned.
 
     d_theta: rad the cap turned this substep; cap_speed: its angular speed about its axis (rad/s);
@@ -50,18 +59,34 @@ class HonestyTracker:
     explained: float = 0.0  # rad of cap rotation explained by a touching hand point
     unexplained: float = 0.0  # rad of cap rotation nothing on the hands explains
     max_penetration: float = 0.0  # m, deepest hand-object penetration
-    max_contact_force: float = 0.0  # N, largest hand-object normal force
+    max_contact_force: float = 0.0  # N, largest control-step mean normal force on one hand link
+    peak_contact_force: float = 0.0  # N, largest single-substep normal force at one contact point
     peak_cap_speed: float = 0.0  # rad/s, largest |cap speed| at a substep
 
-    def record(self, d_theta: float, explained: bool, penetration: float, force: float, cap_speed: float) -> None:
+    def record(
+        self, d_theta: float, explained: bool, penetration: float, peak_force: float, cap_speed: float
+    ) -> None:
         """Add one physics substep."""
         if explained:
             self.explained += d_theta
         else:
             self.unexplained += d_theta
         self.max_penetration = max(self.max_penetration, penetration)
-        self.max_contact_force = max(self.max_contact_force, force)
+        self.peak_contact_force = max(self.peak_contact_force, peak_force)
         self.peak_cap_speed = max(self.peak_cap_speed, abs(cap_speed))
+
+    def record_link_force(self, mean_force: float) -> None:
+        """Add one control step's largest mean normal force on a hand link."""
+        self.max_contact_force = max(self.max_contact_force, mean_force)
+
+    def merge(self, step: HonestyTracker) -> None:
+        """Fold one control step's tracker into an episode's."""
+        self.explained += step.explained
+        self.unexplained += step.unexplained
+        self.max_penetration = max(self.max_penetration, step.max_penetration)
+        self.max_contact_force = max(self.max_contact_force, step.max_contact_force)
+        self.peak_contact_force = max(self.peak_contact_force, step.peak_contact_force)
+        self.peak_cap_speed = max(self.peak_cap_speed, step.peak_cap_speed)
 
     @property
     def explained_fraction(self) -> float:

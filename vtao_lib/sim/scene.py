@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as p
+from scipy.spatial.transform import Rotation
 
 from vtao_lib.assets.bottle_urdf import load_bottle_urdf, write_bottle_urdf
 from vtao_lib.assets.bottles import Bottle
@@ -36,34 +37,19 @@ from vtao_lib.assets.hand_model import (
     keypoints,
 )
 from vtao_lib.assets.hand_urdf import write_hand_urdf
-from scipy.spatial.transform import Rotation
-
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.honesty import HonestyTracker, axial_speed, rotation_explained
-
-# Right hand: forearm frame -> world. Fingers (+z local) point down (-z world), the palm (-y local)
-# faces the person (-x world), so the head camera sees the palm side and the fingertips.
-RIGHT_HAND_ROTATION = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-# Left hand: fingers (+z local) point forward (+x world), the palm (-y local) faces the bottle (-y world),
-# its thumb (-x local) is on top (+z world).
-LEFT_HAND_ROTATION = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
-
-# Pre-grasp joint angles (rad) in JOINT_NAMES order, before jitter.
-RIGHT_PREGRASP = {
-    "FFJ2": 0.35, "FFJ1": 0.35, "FFJ0": 0.35, "MFJ2": 0.35, "MFJ1": 0.35, "MFJ0": 0.35,
-    "RFJ2": 0.35, "RFJ1": 0.35, "RFJ0": 0.35, "LFJ3": 0.35, "LFJ1": 0.35, "LFJ0": 0.35,
-    "THJ4": 0.9, "THJ3": 0.9, "THJ2": 0.1, "THJ1": 0.2, "THJ0": 0.2,
-}  # fmt: skip
-LEFT_PREGRASP = {
-    "FFJ2": 0.2, "FFJ1": 0.2, "FFJ0": 0.2, "MFJ2": 0.2, "MFJ1": 0.2, "MFJ0": 0.2,
-    "RFJ2": 0.2, "RFJ1": 0.2, "RFJ0": 0.2, "LFJ3": 0.2, "LFJ1": 0.2, "LFJ0": 0.2,
-    "THJ4": 0.6, "THJ3": 0.6, "THJ1": 0.2, "THJ0": 0.2,
-}  # fmt: skip
+from vtao_lib.sim.pregrasp import (
+    LEFT_HAND_ROTATION,
+    LEFT_PREGRASP,
+    RIGHT_HAND_ROTATION,
+    joint_vector,
+    solve_right_pregrasp,
+)
 
 FINGER_LINKS = frozenset(LINK_NAMES) - {"forearm", "wrist", "palm"}
 TIP_KEYPOINTS = [KEYPOINT_NAMES.index(f"{d}_tip") for d in ("th", "ff", "mf", "rf", "lf")]
 PALM_CENTRE_LOCAL = np.array([0.0, -0.011, 0.035])  # m, palm surface centre in the palm link frame
-RIGHT_GRASP_GAP = 0.006  # m, fingertip height above the cap's top face in the pre-grasp
 LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
 
 
@@ -74,11 +60,6 @@ class StepMeasurement:
     d_theta: float  # rad the cap turned relative to the body
     c_flag: bool  # the right hand touched the cap in some substep
     tracker: HonestyTracker  # this step's substeps only
-
-
-def _pregrasp_vector(pose: dict[str, float]) -> np.ndarray:
-    q = np.array([pose.get(name, 0.0) for name in JOINT_NAMES])  # [24]
-    return np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
 
 
 class BottleCapScene:
@@ -97,6 +78,7 @@ class BottleCapScene:
         self.left = self._load_hand("left", floating_base=True)
         self.bottle_index: int | None = None
         self.bottle_id = -1
+        self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # ----- construction -------------------------------------------------------------------------------
     def _setup_world(self) -> None:
@@ -111,12 +93,16 @@ class BottleCapScene:
         )
         half = [0.4, 0.4, 0.02]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.55, 0.45, 0.35, 1], physicsClientId=c)
+        vis = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=half, rgbaColor=[0.55, 0.45, 0.35, 1], physicsClientId=c
+        )
         self.table_id = p.createMultiBody(0, col, vis, basePosition=[0, 0, -half[2]], physicsClientId=c)
         p.changeDynamics(self.table_id, -1, lateralFriction=self.phys.lateral_friction, physicsClientId=c)
 
     def _load_hand(self, side: str, floating_base: bool) -> _Hand:
-        path = write_hand_urdf(side, Path(self._asset_dir.name) / f"{side}_hand.urdf", floating_base=floating_base)
+        path = write_hand_urdf(
+            side, Path(self._asset_dir.name) / f"{side}_hand.urdf", floating_base=floating_base
+        )
         flags = p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT if self.phys.hand_self_collision else 0
         body = p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=self.client)
         return _Hand(body, side, self)
@@ -131,9 +117,14 @@ class BottleCapScene:
         out = Path(self._asset_dir.name) / bottle.name
         path = write_bottle_urdf(bottle, out, body_mass=self.phys.bottle_mass, cap_mass=self.phys.cap_mass)
         self.bottle_id = load_bottle_urdf(
-            path, fixed_base=self.stage == 1, cap_friction_torque=self.phys.cap_joint_friction, client=self.client
+            path,
+            fixed_base=self.stage == 1,
+            cap_friction_torque=self.phys.cap_joint_friction,
+            client=self.client,
         )
         self.bottle_index, self.bottle, self.cap_link = index, bottle, 0
+        if index not in self._right_pregrasp:
+            self._right_pregrasp[index] = solve_right_pregrasp(bottle)
         self._bottle_com = np.asarray(p.getDynamicsInfo(self.bottle_id, -1, physicsClientId=self.client)[3])
         for link in (-1, self.cap_link):
             p.changeDynamics(
@@ -146,30 +137,26 @@ class BottleCapScene:
         """Bottle upright at the origin, cap at angle 0, both hands in jittered pre-grasp poses."""
         c = self.client
         # PyBullet places the base's centre of mass: put the bottle frame at the origin.
-        p.resetBasePositionAndOrientation(self.bottle_id, self._bottle_com.tolist(), [0, 0, 0, 1], physicsClientId=c)
+        p.resetBasePositionAndOrientation(
+            self.bottle_id, self._bottle_com.tolist(), [0, 0, 0, 1], physicsClientId=c
+        )
         p.resetBaseVelocity(self.bottle_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         p.resetJointState(self.bottle_id, 0, 0.0, 0.0, physicsClientId=c)
         noise = self.cfg.init_joint_noise
-        for hand, pose in ((self.right, RIGHT_PREGRASP), (self.left, LEFT_PREGRASP)):
-            q = _pregrasp_vector(pose) + rng.uniform(-noise, noise, size=len(JOINT_NAMES))
-            hand.reset_joints(np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]))
-        self._place_right_hand()
+        right_q, right_base = self._right_pregrasp[self.bottle_index]
+        for hand, home in ((self.right, right_q), (self.left, joint_vector(LEFT_PREGRASP))):
+            q = home + rng.uniform(-noise, noise, size=len(JOINT_NAMES))
+            hand.reset_joints(np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]), home)
+        self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
         base = np.zeros(len(BASE_JOINT_NAMES))
         base[:3] = rng.uniform(-self.cfg.init_base_noise, self.cfg.init_base_noise, size=3)
+        self.left.reset_base(np.zeros(len(BASE_JOINT_NAMES)))  # the anchor is placed with the base at 0
         self._place_left_hand()
         self.left.reset_base(base)
         self.cap_angle = 0.0
         self.initial_bottle_pos = np.zeros(3)
         self.initial_bottle_orn = np.array([0.0, 0.0, 0.0, 1.0])
         self.initial_left_palm = self.left.palm_centre()
-
-    def _place_right_hand(self) -> None:
-        """Fixed base such that the thumb and middle fingertips straddle the cap just above its top."""
-        tips = self.right.fingertips_local(self.right.targets)  # [5, 3] in the forearm frame
-        grip = 0.5 * (tips[0] + tips[2])  # thumb and middle finger
-        top = self.bottle.cap_joint_xyz + np.array([0.0, 0.0, self.bottle.cap_height + RIGHT_GRASP_GAP])
-        pos = top - RIGHT_HAND_ROTATION @ grip
-        self.right.set_root_pose(pos, RIGHT_HAND_ROTATION)
 
     def _place_left_hand(self) -> None:
         """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""
@@ -188,14 +175,15 @@ class BottleCapScene:
         tracker = HonestyTracker()
         c_flag = False
         start = self.cap_angle
+        link_force: dict[tuple[int, int], float] = {}  # (hand body, link) -> summed normal force, N
         for _ in range(self.substeps):
             before = self._cap_joint_angle()
             p.stepSimulation(physicsClientId=self.client)
             after, cap_speed = self._cap_joint_state()
             d_theta = after - before
-            touched = self._measure_contacts(d_theta, cap_speed, tracker)
-            c_flag |= touched
+            c_flag |= self._measure_contacts(d_theta, cap_speed, tracker, link_force)
             self.cap_angle += d_theta
+        tracker.record_link_force(max(link_force.values(), default=0.0) / self.substeps)
         return StepMeasurement(self.cap_angle - start, c_flag, tracker)
 
     def _cap_joint_angle(self) -> float:
@@ -209,8 +197,14 @@ class BottleCapScene:
             speed += float(np.dot(p.getBaseVelocity(self.bottle_id, physicsClientId=self.client)[1], axis))
         return angle, speed
 
-    def _measure_contacts(self, d_theta: float, cap_speed: float, tracker: HonestyTracker) -> bool:
-        """Penetration, force and the honesty of this substep's rotation; returns right-hand-on-cap."""
+    def _measure_contacts(
+        self,
+        d_theta: float,
+        cap_speed: float,
+        tracker: HonestyTracker,
+        link_force: dict[tuple[int, int], float],
+    ) -> bool:
+        """Penetration, forces and the honesty of this substep's rotation; returns right-hand-on-cap."""
         c = self.client
         deepest, strongest = 0.0, 0.0
         cap_points, cap_hands, cap_links = [], [], []
@@ -219,6 +213,8 @@ class BottleCapScene:
             for contact in p.getContactPoints(bodyA=hand.body, bodyB=self.bottle_id, physicsClientId=c):
                 deepest = max(deepest, -contact[8])
                 strongest = max(strongest, contact[9])
+                key = (hand.body, contact[3])
+                link_force[key] = link_force.get(key, 0.0) + contact[9]
                 if contact[4] == self.cap_link:
                     cap_points.append(contact[5])
                     cap_hands.append(hand.body)
@@ -228,7 +224,10 @@ class BottleCapScene:
         if abs(d_theta) > 1e-9 and cap_points:
             points = np.asarray(cap_points)  # [N, 3]
             velocities = np.array(
-                [_point_velocity(b, link, pt, c) for b, link, pt in zip(cap_hands, cap_links, points, strict=True)]
+                [
+                    _point_velocity(b, link, pt, c)
+                    for b, link, pt in zip(cap_hands, cap_links, points, strict=True)
+                ]
             )  # [N, 3]
             origin, axis = self.cap_axis_point(), self.cap_axis()
             speeds = axial_speed(points, velocities, origin, axis)
@@ -265,7 +264,9 @@ class BottleCapScene:
 
     def left_links_on_body(self) -> int:
         """N_con: left-hand links touching the bottle body (not the cap)."""
-        contacts = p.getContactPoints(bodyA=self.left.body, bodyB=self.bottle_id, linkIndexB=-1, physicsClientId=self.client)
+        contacts = p.getContactPoints(
+            bodyA=self.left.body, bodyB=self.bottle_id, linkIndexB=-1, physicsClientId=self.client
+        )
         return len({contact[3] for contact in contacts})
 
     def close(self) -> None:
@@ -288,17 +289,32 @@ class _Hand:
     def __init__(self, body: int, side: str, scene: BottleCapScene):
         self.body, self.side, self.scene, self.client = body, side, scene, scene.client
         prefix = SIDE_PREFIX[side]
-        index = {p.getJointInfo(body, j, physicsClientId=self.client)[1].decode(): j for j in range(p.getNumJoints(body, physicsClientId=self.client))}
-        links = {p.getJointInfo(body, j, physicsClientId=self.client)[12].decode(): j for j in range(p.getNumJoints(body, physicsClientId=self.client))}
+        index = {
+            p.getJointInfo(body, j, physicsClientId=self.client)[1].decode(): j
+            for j in range(p.getNumJoints(body, physicsClientId=self.client))
+        }
+        links = {
+            p.getJointInfo(body, j, physicsClientId=self.client)[12].decode(): j
+            for j in range(p.getNumJoints(body, physicsClientId=self.client))
+        }
         self.joints = np.array([index[prefix + n] for n in JOINT_NAMES])  # [24] PyBullet joint indices
-        self.actuated = np.array([JOINT_NAMES.index(n) for n in ACTUATED_JOINT_NAMES])  # [20] into JOINT_NAMES
-        self.coupled = np.array([[JOINT_NAMES.index(j0), JOINT_NAMES.index(j1)] for j0, j1 in COUPLED_JOINTS.items()])
+        self.actuated = np.array(
+            [JOINT_NAMES.index(n) for n in ACTUATED_JOINT_NAMES]
+        )  # [20] into JOINT_NAMES
+        self.coupled = np.array(
+            [[JOINT_NAMES.index(j0), JOINT_NAMES.index(j1)] for j0, j1 in COUPLED_JOINTS.items()]
+        )
         self.floating = (prefix + BASE_JOINT_NAMES[0]) in index
-        self.base_joints = np.array([index[prefix + n] for n in BASE_JOINT_NAMES]) if self.floating else np.zeros(0, int)
+        self.base_joints = (
+            np.array([index[prefix + n] for n in BASE_JOINT_NAMES]) if self.floating else np.zeros(0, int)
+        )
         self.palm_link = links[prefix + "palm"]
         self.tip_links = [links[prefix + name] for name in FINGERTIP_LINKS]
-        self.sensor_of_link = {links[prefix + link]: s for s, (_, names) in enumerate(TACTILE_SENSORS) for link in names}
+        self.sensor_of_link = {
+            links[prefix + link]: s for s, (_, names) in enumerate(TACTILE_SENSORS) for link in names
+        }
         self.targets = np.zeros(len(JOINT_NAMES))
+        self.home = np.zeros(len(JOINT_NAMES))
         self.base_targets = np.zeros(len(BASE_JOINT_NAMES))
         self.base_home = np.zeros(len(BASE_JOINT_NAMES))
         self._configure_dynamics(links, prefix)
@@ -314,8 +330,9 @@ class _Hand:
                 p.changeDynamics(self.body, link, localInertiaDiagonal=scaled, physicsClientId=c)
 
     # poses
-    def reset_joints(self, q: np.ndarray) -> None:
-        """q: [24] hand joint angles; targets follow."""
+    def reset_joints(self, q: np.ndarray, home: np.ndarray) -> None:
+        """q: [24] hand joint angles, targets follow; home: [24] the pre-grasp the actions are centred on."""
+        self.home = home.copy()
         for j, angle in zip(self.joints, q, strict=True):
             p.resetJointState(self.body, int(j), float(angle), 0.0, physicsClientId=self.client)
         self.targets = q.copy()
@@ -334,16 +351,21 @@ class _Hand:
         quat = _matrix_to_quaternion(rotation)
         # PyBullet places the base centre of mass; shift by the root's inertial offset.
         com_local = np.asarray(p.getDynamicsInfo(self.body, -1, physicsClientId=self.client)[3])
-        p.resetBasePositionAndOrientation(self.body, (position + rotation @ com_local).tolist(), quat, physicsClientId=self.client)
+        p.resetBasePositionAndOrientation(
+            self.body, (position + rotation @ com_local).tolist(), quat, physicsClientId=self.client
+        )
 
     # control
     def command(self, joint_action: np.ndarray, base_action: np.ndarray | None = None) -> None:
         """joint_action: [20] in [-1, 1] mapped onto the joint ranges; base_action: [6] around home."""
         phys = self.scene.phys
         lo, hi = JOINT_LIMITS[self.actuated, 0], JOINT_LIMITS[self.actuated, 1]
-        desired = lo + 0.5 * (np.clip(joint_action, -1, 1) + 1.0) * (hi - lo)  # [20]
+        home = self.home[self.actuated]  # [20]
+        desired = np.clip(home + np.clip(joint_action, -1, 1) * phys.finger_action_window, lo, hi)
         current = self.targets[self.actuated]
-        self.targets[self.actuated] = current + np.clip(desired - current, -phys.target_rate_limit, phys.target_rate_limit)
+        self.targets[self.actuated] = current + np.clip(
+            desired - current, -phys.target_rate_limit, phys.target_rate_limit
+        )
         self.targets[self.coupled[:, 0]] = self.targets[self.coupled[:, 1]]
         self._send_joint_targets()
         if base_action is not None:
@@ -395,7 +417,9 @@ class _Hand:
 
     def palm_centre(self) -> np.ndarray:
         """World position of the palm surface centre."""
-        state = p.getLinkState(self.body, self.palm_link, computeForwardKinematics=1, physicsClientId=self.client)
+        state = p.getLinkState(
+            self.body, self.palm_link, computeForwardKinematics=1, physicsClientId=self.client
+        )
         rot = np.asarray(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
         return np.asarray(state[4]) + rot @ PALM_CENTRE_LOCAL
 

@@ -1,0 +1,254 @@
+"""Environment speed: steps/s of ``BimanualBottleCapEnv`` without and with rgb, its overhead, two workers.
+
+Prints one JSON object to stdout (anything PyBullet prints goes to stderr) and, with ``--out``, also
+writes it atomically. Every measurement is repeated ``REPEATS`` times and reported as the median with the
+repeats beside it.
+
+* ``env``: control steps/s of one env in this process, random actions in [-1, 1] from a seeded numpy
+  Generator, episodes reset as needed (resets are timed too); without rgb (tactile, joint_pos, joint_vel,
+  object_state) and with rgb at each of ``RGB_SIZES`` px.
+* ``raw``: the same number of control steps done on the same scene as only ``p.stepSimulation`` x
+  substeps (plus one ``env.camera.render`` per step with rgb). ``overhead = env_time / raw_time - 1`` is
+  what the env adds over the physics and the renderer: action mapping, per-substep contact and honesty
+  measurements, observations, rewards. The env and raw runs of one repeat follow each other, so a load
+  change on the machine hits both; the reported overhead is the median of the per-repeat overheads.
+* ``workers``: stable-baselines3 ``SubprocVecEnv`` with 2 workers against ``DummyVecEnv`` with 1 (no rgb),
+  total env steps/s of each and their ratio. The ratio is bounded by the free cores of the machine.
+
+Usage: ``python benchmarks/env_speed.py [--config config/default.yaml] [--steps 600] [--out FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import importlib.metadata
+import json
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPEATS = 3
+RGB_SIZES = (64, 96, 224)
+NO_RGB_KEYS = ("tactile", "joint_pos", "joint_vel", "object_state")
+SEED = 0
+TARGETS = {  # name -> (comparison, threshold)
+    "no_rgb_steps_per_s": (">=", 150.0),
+    "rgb_96_steps_per_s": (">=", 100.0),
+    "overhead": ("<=", 0.15),
+    "two_worker_ratio": (">=", 1.6),
+}
+
+
+def make_env(config_path: str, obs_keys: tuple[str, ...], image_size: int | None = None):
+    """A stage-1 env on every seen bottle; a module-level function so that workers can unpickle it."""
+    from vtao_lib.sim.env import BimanualBottleCapEnv
+
+    return BimanualBottleCapEnv(stage=1, obs_keys=obs_keys, image_size=image_size, config=config_path)
+
+
+def time_env(env, steps: int, rng: np.random.Generator, seed: int) -> float:
+    """Seconds for ``steps`` env steps with random actions, resetting when an episode ends."""
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for _ in range(steps):
+        action = rng.uniform(-1.0, 1.0, size=env.action_space.shape).astype(np.float32)
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return time.perf_counter() - start
+
+
+def time_raw(env, steps: int, image_size: int | None, seed: int) -> float:
+    """Seconds for ``steps`` control steps of bare physics (+ one render each) on the env's scene."""
+    import pybullet as p
+
+    env.reset(seed=seed)
+    client, substeps = env.scene.client, env.scene.substeps
+    start = time.perf_counter()
+    for _ in range(steps):
+        for _ in range(substeps):
+            p.stepSimulation(physicsClientId=client)
+        if image_size is not None:
+            env.camera.render(image_size, client)
+    return time.perf_counter() - start
+
+
+def single_process(config_path: str, steps: int) -> dict:
+    """Env and raw steps/s and the overhead for the no-rgb case and each rgb size."""
+    cases = {"no_rgb": (NO_RGB_KEYS, None)}
+    cases.update({f"rgb_{s}": (("rgb", *NO_RGB_KEYS), s) for s in RGB_SIZES})
+    out = {}
+    for name, (keys, size) in cases.items():
+        env = make_env(config_path, keys, size)
+        rng = np.random.default_rng(SEED)
+        env_sps, raw_sps, overhead = [], [], []
+        for r in range(REPEATS):
+            t_env = time_env(env, steps, rng, SEED + r)
+            t_raw = time_raw(env, steps, size, SEED + r)
+            env_sps.append(steps / t_env)
+            raw_sps.append(steps / t_raw)
+            overhead.append(t_env / t_raw - 1.0)
+        env.close()
+        out[name] = {
+            "obs_keys": list(keys),
+            "image_size": size,
+            "env_steps_per_s": _summary(env_sps),
+            "raw_steps_per_s": _summary(raw_sps),
+            "overhead": _summary(overhead),
+        }
+    return out
+
+
+def vec_steps_per_s(vec, steps: int, rng: np.random.Generator) -> float:
+    """Total env steps/s of a VecEnv over ``steps`` vector steps (it resets finished envs itself)."""
+    vec.reset()
+    shape = (vec.num_envs, *vec.action_space.shape)
+    start = time.perf_counter()
+    for _ in range(steps):
+        vec.step(rng.uniform(-1.0, 1.0, size=shape).astype(np.float32))
+    return vec.num_envs * steps / (time.perf_counter() - start)
+
+
+def workers(config_path: str, steps: int) -> dict:
+    """SubprocVecEnv(2) against DummyVecEnv(1), no rgb; the ratio is the median of per-repeat ratios."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    factory = functools.partial(make_env, config_path, NO_RGB_KEYS, None)
+    one = DummyVecEnv([factory])
+    two = SubprocVecEnv([factory, factory])
+    one.seed(SEED)
+    two.seed(SEED)
+    rng = np.random.default_rng(SEED)
+    sps_one, sps_two, ratio = [], [], []
+    try:
+        for _ in range(REPEATS):
+            a = vec_steps_per_s(one, steps, rng)
+            b = vec_steps_per_s(two, steps, rng)
+            sps_one.append(a)
+            sps_two.append(b)
+            ratio.append(b / a)
+    finally:
+        one.close()
+        two.close()
+    return {
+        "obs_keys": list(NO_RGB_KEYS),
+        "steps_per_worker": steps,
+        "dummy_1_worker_steps_per_s": _summary(sps_one),
+        "subproc_2_workers_steps_per_s": _summary(sps_two),
+        "ratio": _summary(ratio),
+    }
+
+
+def _summary(values: list[float]) -> dict:
+    return {"median": round(statistics.median(values), 4), "repeats": [round(v, 4) for v in values]}
+
+
+def _target(name: str, value: float) -> dict:
+    op, threshold = TARGETS[name]
+    met = value >= threshold if op == ">=" else value <= threshold
+    return {"value": value, "target": f"{op} {threshold:g}", "met": bool(met)}
+
+
+def machine_info() -> dict:
+    return {
+        "nproc": len(os.sched_getaffinity(0)),
+        "cpu_count": os.cpu_count(),
+        "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()],
+        "python": platform.python_version(),
+        "pybullet": importlib.metadata.version("pybullet"),
+        "numpy": np.__version__,
+        "stable_baselines3": importlib.metadata.version("stable-baselines3"),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+    }
+
+
+def run(config_path: str, steps: int) -> dict:
+    from vtao_lib.config import load_config
+
+    cfg = load_config(config_path)
+    phys = cfg.env.physics
+    started = time.perf_counter()
+    machine = machine_info()
+    single = single_process(config_path, steps)
+    two = workers(config_path, steps)
+    targets = {
+        "no_rgb_steps_per_s": _target("no_rgb_steps_per_s", single["no_rgb"]["env_steps_per_s"]["median"]),
+        "rgb_96_steps_per_s": _target("rgb_96_steps_per_s", single["rgb_96"]["env_steps_per_s"]["median"]),
+        **{
+            f"overhead_{name}": _target("overhead", case["overhead"]["median"])
+            for name, case in single.items()
+        },
+        "two_worker_ratio": _target("two_worker_ratio", two["ratio"]["median"]),
+    }
+    return {
+        "benchmark": "env_speed",
+        "config": config_path,
+        "profile": cfg.name,
+        "stage": 1,
+        "steps": steps,
+        "repeats": REPEATS,
+        "seed": SEED,
+        "machine": machine,
+        "physics": {
+            "physics_hz": phys.physics_hz,
+            "control_hz": phys.control_hz,
+            "substeps": phys.physics_hz // phys.control_hz,
+            "solver_iterations": phys.solver_iterations,
+            "episode_length": cfg.env.episode_length,
+        },
+        "single_process": single,
+        "workers": two,
+        "targets": targets,
+        "all_met": all(t["met"] for t in targets.values()),
+        "load_average_after": [round(x, 2) for x in os.getloadavg()],
+        "wall_s": round(time.perf_counter() - started, 1),
+    }
+
+
+def write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default="config/default.yaml", help="YAML profile (default: %(default)s)")
+    parser.add_argument("--steps", type=int, default=600, help="control steps per measurement")
+    parser.add_argument("--out", type=Path, default=None, help="also write the JSON here (atomically)")
+    args = parser.parse_args(argv)
+    if args.steps < 1:
+        parser.error(f"--steps: expected a positive number, got {args.steps}")
+    # PyBullet's C code prints to file descriptor 1: keep stdout for the JSON alone.
+    json_fd = os.dup(1)
+    sys.stdout.flush()
+    os.dup2(2, 1)
+    try:
+        result = run(args.config, args.steps)
+    finally:
+        sys.stdout.flush()
+        os.dup2(json_fd, 1)
+        os.close(json_fd)
+    text = json.dumps(result, indent=2) + "\n"
+    if args.out is not None:
+        write_atomic(args.out, text)
+    sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

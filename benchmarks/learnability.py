@@ -1,0 +1,133 @@
+"""Is the bottle-cap task learnable, honestly? PPO on the privileged state, stage 1 then stage 2.
+
+Trains stable-baselines3 PPO on (joint_pos, joint_vel, object_state) for the learnability budgets of a
+profile, evaluates deterministic policies along training, evaluates the final stage-1 policy again with
+the physics substeps doubled, and prints one JSON object with the curves, the targets and whether each was
+met. Training curves go to <out>/curve.csv as they happen; a stage whose model exists is not trained again.
+
+    python benchmarks/learnability.py --config config/default.yaml --out artifacts/learnability
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.vec_env import VecNormalize
+
+from vtao_lib.config import load_config
+from vtao_lib.rl.episode_stats import EpisodeStatsCallback, window_means
+from vtao_lib.rl.privileged import evaluate, make_ppo, make_vec_env, with_substeps_scaled
+
+TARGETS = {
+    "stage1_honest_success_min": 0.30,
+    "stage2_honest_success_above": 0.0,
+    "doubled_substeps_keep_min": 0.70,
+}
+
+
+class PeriodicEval(BaseCallback):
+    """Deterministic evaluation every ``every`` steps; results kept in ``self.points``."""
+
+    def __init__(self, cfg, stage: int, every: int, episodes: int, seed: int):
+        super().__init__()
+        self.cfg, self.stage, self.every, self.episodes, self.seed = cfg, stage, every, episodes, seed
+        self.points: list[dict] = []
+        self._next = every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every
+            self.run()
+        return True
+
+    def run(self) -> None:
+        summaries = evaluate(self.model, self.model.get_env(), self.cfg, self.stage, self.episodes, self.seed)
+        point = {"stage": self.stage, "timesteps": self.num_timesteps, **window_means(summaries)}
+        self.points.append(point)
+        print(f"[eval] {json.dumps(point)}", file=sys.stderr, flush=True)
+
+
+def train_stage(cfg, stage: int, out: Path, init_from: Path | None, seed: int):
+    """Train one stage (resuming nothing inside a stage); returns model path, curve rows, eval points."""
+    lc = cfg.learnability
+    model_path, norm_path = out / f"stage{stage}_model.zip", out / f"stage{stage}_vecnormalize.pkl"
+    steps = lc.stage1_timesteps if stage == 1 else lc.stage2_timesteps
+    venv = make_vec_env(cfg, stage, lc.n_envs, seed)
+    if init_from is not None:
+        norm = VecNormalize.load(str(init_from.with_name(f"stage{stage - 1}_vecnormalize.pkl")), venv)
+        from stable_baselines3 import PPO
+
+        model = PPO.load(str(init_from), env=norm, device="cpu")
+    else:
+        norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
+        model = make_ppo(norm, lc, seed)
+    stats = EpisodeStatsCallback(out / "curve.csv", stage)
+    evals = PeriodicEval(cfg, stage, lc.eval_every, lc.eval_episodes, seed=10_000 + 1000 * stage)
+    start = time.perf_counter()
+    model.learn(steps, callback=CallbackList([stats, evals]), reset_num_timesteps=True, progress_bar=False)
+    evals.run()
+    wall = time.perf_counter() - start
+    _atomic(lambda tmp: model.save(tmp), model_path, ".zip")
+    _atomic(lambda tmp: norm.save(tmp), norm_path, ".pkl")
+    norm.close()
+    return model, norm, stats.rows, evals.points, wall
+
+
+def _atomic(write, path: Path, suffix: str) -> None:
+    tmp = path.with_name(path.name + ".tmp" + suffix)
+    write(str(tmp))
+    os.replace(tmp, path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", default="config/default.yaml")
+    parser.add_argument("--out", default="artifacts/learnability")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    cfg = load_config(args.config)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "curve.csv").unlink(missing_ok=True)
+
+    model1, norm1, curve1, evals1, wall1 = train_stage(cfg, 1, out, None, args.seed)
+    final1 = evals1[-1]
+    doubled = evaluate(model1, norm1, with_substeps_scaled(cfg, 2), 1, cfg.learnability.eval_episodes, 20_000)
+    doubled_stats = window_means(doubled)
+    model2, _, curve2, evals2, wall2 = train_stage(cfg, 2, out, out / "stage1_model.zip", args.seed)
+    final2 = evals2[-1]
+
+    keep = doubled_stats["honest_success"] / final1["honest_success"] if final1["honest_success"] > 0 else 0.0
+    result = {
+        "config": args.config,
+        "privileged_keys": ["joint_pos", "joint_vel", "object_state"],
+        "stage1": {"timesteps": cfg.learnability.stage1_timesteps, "wall_s": wall1, "final_eval": final1,
+                   "evals": evals1, "curve_last": curve1[-1] if curve1 else None},
+        "stage1_doubled_substeps": doubled_stats,
+        "stage2": {"timesteps": cfg.learnability.stage2_timesteps, "wall_s": wall2, "final_eval": final2,
+                   "evals": evals2, "curve_last": curve2[-1] if curve2 else None},
+        "targets": TARGETS,
+        "met": {
+            "stage1_honest_success": final1["honest_success"] >= TARGETS["stage1_honest_success_min"],
+            "stage2_honest_success": final2["honest_success"] > TARGETS["stage2_honest_success_above"],
+            "doubled_substeps_keep": keep >= TARGETS["doubled_substeps_keep_min"],
+        },
+        "doubled_substeps_keep_ratio": keep,
+        "curve_csv": str(out / "curve.csv"),
+    }  # fmt: skip
+    text = json.dumps(result, indent=2, default=float)
+    _atomic(lambda tmp: Path(tmp).write_text(text), out / "learnability.json", ".json")
+    print(text)
+    del model2
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()

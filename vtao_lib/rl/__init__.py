@@ -1,0 +1,1 @@
+"""Reinforcement learning on the bottle-cap task: PPO runs, curriculum, episode statistics."""

@@ -1,0 +1,94 @@
+"""Pre-grasp poses: where each hand starts, solved per bottle from the hand's forward kinematics.
+
+Right hand (fixed base, fingers down, palm toward the person): the first and middle fingertips rest
+beside the cap on its far side (+x) and the thumb tip on its near side (-x), all at the cap's mid-height,
+a few millimetres off its surface. Turning the cap is then a matter of moving the fingertips sideways
+(abduction, J3) and the thumb against them. Left hand (floating base, fingers forward, palm toward the
+bottle): its palm faces the body 6 cm off its surface (the paper's stage-2 target offset).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from vtao_lib.assets.bottles import Bottle
+from vtao_lib.assets.hand_model import JOINT_LIMITS, JOINT_NAMES, KEYPOINT_NAMES, keypoints
+
+# Right hand: forearm frame -> world. Fingers (+z local) point down (-z world); the palm (-y local)
+# faces the person (-x world), so the head camera sees the palm side; the first finger is at +y.
+RIGHT_HAND_ROTATION = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+# Left hand: fingers (+z local) point forward (+x world), the palm (-y local) faces the bottle (-y world),
+# its thumb (-x local) is on top (+z world).
+LEFT_HAND_ROTATION = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+
+FINGERTIP_CLEARANCE = 0.004  # m, gap between a pre-grasp fingertip's pad and the cap surface
+FINGERTIP_RADIUS = 0.007  # m, distal capsule radius (hand_model)
+PAD_SPREAD = 0.011  # m, first and middle fingertips sit this far either side of the cap's x axis
+
+# Joint angles (rad) of the fingers that do not take part in the right pre-grasp, and the left hand.
+RIGHT_REST = {"RFJ2": 1.3, "RFJ1": 1.3, "RFJ0": 1.3, "LFJ2": 1.3, "LFJ1": 1.3, "LFJ0": 1.3}
+LEFT_PREGRASP = {
+    "FFJ2": 0.2, "FFJ1": 0.2, "FFJ0": 0.2, "MFJ2": 0.2, "MFJ1": 0.2, "MFJ0": 0.2,
+    "RFJ2": 0.2, "RFJ1": 0.2, "RFJ0": 0.2, "LFJ2": 0.2, "LFJ1": 0.2, "LFJ0": 0.2,
+    "THJ4": 0.6, "THJ3": 0.6, "THJ1": 0.2, "THJ0": 0.2,
+}  # fmt: skip
+# Joints the right pre-grasp solves for, and their starting guess.
+RIGHT_SOLVED = {
+    "FFJ3": 0.0, "FFJ2": 0.3, "FFJ1": 0.2, "MFJ3": 0.0, "MFJ2": 0.3, "MFJ1": 0.2,
+    "THJ4": 0.9, "THJ3": 1.0, "THJ2": 0.0, "THJ1": 0.3, "THJ0": 0.3,
+}  # fmt: skip
+# Upper bounds that keep the first and middle fingers nearly straight: a hooked finger would reach under
+# the cap into the neck.
+RIGHT_SOLVED_MAX = {"FFJ2": 0.6, "FFJ1": 0.35, "MFJ2": 0.6, "MFJ1": 0.35}
+
+# The thumb is shorter than the fingers: its height may give way to straight fingers.
+TIP_WEIGHTS = np.array([[1.0, 1.0, 0.15], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]])  # [3 tips, xyz]
+_TIPS = [KEYPOINT_NAMES.index(n) for n in ("th_tip", "ff_tip", "mf_tip")]
+_SOLVED = [JOINT_NAMES.index(n) for n in RIGHT_SOLVED]
+_COUPLED_TO = {
+    JOINT_NAMES.index(j1): JOINT_NAMES.index(j0) for j0, j1 in (("FFJ0", "FFJ1"), ("MFJ0", "MFJ1"))
+}
+
+
+def joint_vector(pose: dict[str, float]) -> np.ndarray:
+    """[24] joint angles from a name -> angle mapping (others 0), clipped to the limits."""
+    q = np.array([pose.get(name, 0.0) for name in JOINT_NAMES])
+    return np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+
+
+def right_tip_targets(bottle: Bottle) -> np.ndarray:
+    """[3, 3] world targets of the thumb, first and middle fingertip centres (bottle at the origin)."""
+    r = bottle.cap_radius + FINGERTIP_RADIUS + FINGERTIP_CLEARANCE
+    z = bottle.cap_joint_xyz[2] + 0.5 * bottle.cap_height
+    x_far = np.sqrt(max(r**2 - PAD_SPREAD**2, 0.0))
+    return np.array([[-r, 0.0, z], [x_far, PAD_SPREAD, z], [x_far, -PAD_SPREAD, z]])
+
+
+def _full_q(solved: np.ndarray) -> np.ndarray:
+    q = joint_vector({**RIGHT_REST})
+    q[_SOLVED] = solved
+    for j1, j0 in _COUPLED_TO.items():
+        q[j0] = q[j1]
+    return q
+
+
+def solve_right_pregrasp(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles [24] and forearm world position [3] that put three fingertips around the cap."""
+    targets = right_tip_targets(bottle)  # [3, 3]
+    guess = np.array(list(RIGHT_SOLVED.values()))
+    q0 = _full_q(guess)
+    tips0 = keypoints(q0, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T  # [3, 3] world offsets from the forearm
+    base0 = np.mean(targets - tips0, axis=0)
+    upper = [min(JOINT_LIMITS[j, 1], RIGHT_SOLVED_MAX.get(JOINT_NAMES[j], np.inf)) for j in _SOLVED]
+    lo = np.concatenate([JOINT_LIMITS[_SOLVED, 0], base0 - 0.15])
+    hi = np.concatenate([upper, base0 + 0.15])
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        q = _full_q(x[: len(_SOLVED)])
+        tips = x[len(_SOLVED) :] + keypoints(q, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T
+        return np.concatenate([((tips - targets) * TIP_WEIGHTS).ravel(), 0.01 * (x[: len(_SOLVED)] - guess)])
+
+    x0 = np.clip(np.concatenate([guess, base0]), lo + 1e-6, hi - 1e-6)
+    sol = least_squares(residuals, x0, bounds=(lo, hi), xtol=1e-10, ftol=1e-10)
+    return _full_q(sol.x[: len(_SOLVED)]), sol.x[len(_SOLVED) :]
