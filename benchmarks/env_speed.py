@@ -9,9 +9,16 @@ repeats beside it.
   object_state) and with rgb at each of ``RGB_SIZES`` px.
 * ``raw``: the same number of control steps done on the same scene as only ``p.stepSimulation`` x
   substeps (plus one ``env.camera.render`` per step with rgb). ``overhead = env_time / raw_time - 1`` is
-  what the env adds over the physics and the renderer: action mapping, per-substep contact and honesty
-  measurements, observations, rewards. The env and raw runs of one repeat follow each other, so a load
-  change on the machine hits both; the reported overhead is the median of the per-repeat overheads.
+  what the env adds over the physics and the renderer. The raw scene gets no actions, so its hands hold
+  their reset pose while the env's move (more contacts, costlier physics): this overhead also counts
+  the physics of moving hands. The env and raw runs of one repeat follow each other, so a load change on
+  the machine hits both; the reported overhead is the median of the per-repeat overheads.
+* ``raw_actuated`` (diagnostic, no target): the raw loop with the env's own actions replayed through
+  ``env.scene.apply_action`` and the env's resets, i.e. the same physics trajectory as the env run;
+  ``overhead_vs_actuated`` is then only the env's measurements (per-substep contacts and honesty),
+  observations and rewards.
+* CPU seconds of this process are recorded beside wall seconds: on a shared machine
+  ``env_steps_per_cpu_s`` shows the speed the env would have on a free core.
 * ``workers``: stable-baselines3 ``SubprocVecEnv`` with 2 workers against ``DummyVecEnv`` with 1 (no rgb),
   total env steps/s of each and their ratio. The ratio is bounded by the free cores of the machine.
 
@@ -28,7 +35,6 @@ import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -53,15 +59,39 @@ def make_env(config_path: str, obs_keys: tuple[str, ...], image_size: int | None
     return BimanualBottleCapEnv(stage=1, obs_keys=obs_keys, image_size=image_size, config=config_path)
 
 
-def time_env(env, steps: int, rng: np.random.Generator, seed: int) -> float:
-    """Seconds for ``steps`` env steps with random actions, resetting when an episode ends."""
+def random_actions(steps: int, seed: int) -> np.ndarray:
+    """[steps, 46] float32 actions uniform in [-1, 1] from a seeded numpy Generator."""
+    return np.random.default_rng(seed).uniform(-1.0, 1.0, size=(steps, 46)).astype(np.float32)
+
+
+def time_env(env, actions: np.ndarray, seed: int) -> tuple[float, float]:
+    """Wall and CPU seconds for one env step per action, resetting when an episode ends."""
     env.reset(seed=seed)
-    start = time.perf_counter()
-    for _ in range(steps):
-        action = rng.uniform(-1.0, 1.0, size=env.action_space.shape).astype(np.float32)
+    start, cpu = time.perf_counter(), time.process_time()
+    for action in actions:
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
+    return time.perf_counter() - start, time.process_time() - cpu
+
+
+def time_raw_actuated(env, actions: np.ndarray, image_size: int | None, seed: int) -> float:
+    """Seconds for the env's physics trajectory without its measurements: actions, substeps, render."""
+    import pybullet as p
+
+    env.reset(seed=seed)
+    scene, client, substeps = env.scene, env.scene.client, env.scene.substeps
+    start, t = time.perf_counter(), 0
+    for action in actions:
+        scene.apply_action(np.asarray(action, dtype=np.float64))
+        for _ in range(substeps):
+            p.stepSimulation(physicsClientId=client)
+        if image_size is not None:
+            env.camera.render(image_size, client)
+        t += 1
+        if t >= env.episode_length:  # the env's truncation (stage 1 ends no other way on finite physics)
+            env.reset()
+            t = 0
     return time.perf_counter() - start
 
 
@@ -87,21 +117,27 @@ def single_process(config_path: str, steps: int) -> dict:
     out = {}
     for name, (keys, size) in cases.items():
         env = make_env(config_path, keys, size)
-        rng = np.random.default_rng(SEED)
-        env_sps, raw_sps, overhead = [], [], []
+        m: dict[str, list[float]] = {k: [] for k in ("env", "cpu", "raw", "act", "overhead", "over_act")}
         for r in range(REPEATS):
-            t_env = time_env(env, steps, rng, SEED + r)
+            actions = random_actions(steps, SEED + r)
+            t_env, t_cpu = time_env(env, actions, SEED + r)
             t_raw = time_raw(env, steps, size, SEED + r)
-            env_sps.append(steps / t_env)
-            raw_sps.append(steps / t_raw)
-            overhead.append(t_env / t_raw - 1.0)
+            t_act = time_raw_actuated(env, actions, size, SEED + r)
+            for key, value in (
+                ("env", steps / t_env), ("cpu", steps / t_cpu), ("raw", steps / t_raw),
+                ("act", steps / t_act), ("overhead", t_env / t_raw - 1.0), ("over_act", t_env / t_act - 1.0),
+            ):  # fmt: skip
+                m[key].append(value)
         env.close()
         out[name] = {
             "obs_keys": list(keys),
             "image_size": size,
-            "env_steps_per_s": _summary(env_sps),
-            "raw_steps_per_s": _summary(raw_sps),
-            "overhead": _summary(overhead),
+            "env_steps_per_s": _summary(m["env"]),
+            "env_steps_per_cpu_s": _summary(m["cpu"]),
+            "raw_steps_per_s": _summary(m["raw"]),
+            "overhead": _summary(m["overhead"]),
+            "raw_actuated_steps_per_s": _summary(m["act"]),
+            "overhead_vs_actuated": _summary(m["over_act"]),
         }
     return out
 
@@ -215,13 +251,12 @@ def run(config_path: str, steps: int) -> dict:
 
 def write_atomic(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # same folder: os.replace stays atomic
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        tmp.write_text(text)
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
 
 

@@ -19,8 +19,8 @@ env:
     solver_iterations: 30
     hand_self_collision: false
     finger_force: 0.6          # N·m
-    wrist_force: 2.0           # N·m
-    base_force: 20.0           # N (the hand weighs about 1.2 kg)
+    wrist_force: 0.8           # N·m: the wrist orients the hand, the fingers twist
+    base_force: 10.0           # N the arm pushes with (the z joint also carries the hand's weight)
     base_torque: 10.0          # N·m
     position_gain: 0.2
     finger_max_speed: 4.0      # rad/s, through the motor (not Bullet's maxJointVelocity)
@@ -29,7 +29,7 @@ env:
     base_rate_limit: 0.01      # m (or rad) per control step
     finger_inertia_scale: 3.0
     lateral_friction: 1.0
-    cap_joint_friction: 0.1    # N·m: a loosened cap; random rubbing does not turn it far
+    cap_joint_friction: 0.05   # N·m: a loosened cap; random rubbing does not turn it far
     base_reach: 0.08           # m: left base targets span the initial pose +- 8 cm
     base_turn: 0.4             # rad
     cap_mass: 0.02             # kg
@@ -52,6 +52,7 @@ env:
     max_penetration: 0.005
     max_contact_force: 20.0
     slip_tolerance: 1.0
+    max_hand_joint_speed: 8.0  # rad/s: twice the motors' speed limit
 
 bottles:
   seed: 2025
@@ -60,8 +61,8 @@ bottles:
   unseen: [10, 11, 12, 13, 14]
 
 learnability:
-  stage1_timesteps: 120000
-  stage2_timesteps: 60000
+  stage1_timesteps: 300000
+  stage2_timesteps: 200000
   n_envs: 2
   n_steps: 256
   batch_size: 256
@@ -73,7 +74,7 @@ learnability:
   net_arch: [256, 256, 128]
   log_std_init: -0.5
   eval_episodes: 10
-  eval_every: 40000
+  eval_every: 50000
 
 task_figures:
   image_sizes: [224, 96]

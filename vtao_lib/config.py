@@ -88,6 +88,7 @@ class HonestyConfig:
     max_penetration: float = _f(lo=0.0, doc="largest allowed hand-object penetration, m")
     max_contact_force: float = _f(lo=0.0, doc="largest allowed hand-object contact force, N")
     slip_tolerance: float = _f(lo=0.0, doc="rad/s the cap may outrun the touching hand point")
+    max_hand_joint_speed: float = _f(lo=0.0, doc="rad/s; a hand with a faster joint was kicked, explains nothing")
 
 
 @dataclass(frozen=True)

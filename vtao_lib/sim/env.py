@@ -68,7 +68,10 @@ class BimanualBottleCapEnv(gym.Env):
         self.render_mode = render_mode
         self.stage = stage
         all_bottles = make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
-        self.bottle_ids = select_bottles(_bottle_spec(bottles, cfg), all_bottles)
+        try:
+            self.bottle_ids = select_bottles(_bottle_spec(bottles, cfg), all_bottles)
+        except ValueError as err:
+            raise ValueError(f"bottles: {err}") from err
         self.scene = BottleCapScene(self.cfg, stage, all_bottles)
         self.camera = HeadCamera()
         self.control_dt = 1.0 / self.cfg.physics.control_hz

@@ -5,7 +5,9 @@ faster than the finger moves). Every physics substep the env asks: did a hand po
 with the cap's surface? A substep's rotation d_theta is *explained* when some touching hand point turns
 about the cap axis at least as fast as the cap, within ``slip_tolerance`` (rad/s): a finger may slide over
 a slower cap (kinetic friction drags it), but a cap that outruns every touching point is driven by
-something else. Rotation with no hand on the cap is unexplained.
+something else. Rotation with no hand on the cap is unexplained, and so is rotation whose only touching
+hand has a joint moving faster than ``max_hand_joint_speed`` (twice the motors' speed limit): that hand
+was kicked by the contact solver, its motion is an artefact too.
 
 Contact force is the normal force on one hand link from the bottle, summed over its contact points and
 averaged over a control step (1/30 s): what a fingertip force sensor reports. The solver's single-substep

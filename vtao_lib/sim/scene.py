@@ -51,6 +51,7 @@ FINGER_LINKS = frozenset(LINK_NAMES) - {"forearm", "wrist", "palm"}
 TIP_KEYPOINTS = [KEYPOINT_NAMES.index(f"{d}_tip") for d in ("th", "ff", "mf", "rf", "lf")]
 PALM_CENTRE_LOCAL = np.array([0.0, -0.011, 0.035])  # m, palm surface centre in the palm link frame
 LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
+RESET_TRIES = 10  # draws of the initial jitter before falling back to the pre-grasp pose itself
 
 
 @dataclass
@@ -136,30 +137,54 @@ class BottleCapScene:
     def reset(self, rng: np.random.Generator) -> None:
         """Bottle upright at the origin, cap at angle 0, both hands in jittered pre-grasp poses."""
         c = self.client
+        # Forget the last episode's contacts: PyBullet keeps contact manifolds across teleports, and their
+        # impulses warm-start the solver and are what the tactile sensors read. Separating the bodies for
+        # one collision pass drops them, so that an episode depends on its seed alone.
+        for k, body in enumerate((self.bottle_id, self.right.body, self.left.body)):
+            p.resetBasePositionAndOrientation(body, [0, 0, 10.0 * (k + 1)], [0, 0, 0, 1], physicsClientId=c)
+        p.performCollisionDetection(physicsClientId=c)
         # PyBullet places the base's centre of mass: put the bottle frame at the origin.
         p.resetBasePositionAndOrientation(
             self.bottle_id, self._bottle_com.tolist(), [0, 0, 0, 1], physicsClientId=c
         )
         p.resetBaseVelocity(self.bottle_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         p.resetJointState(self.bottle_id, 0, 0.0, 0.0, physicsClientId=c)
-        noise = self.cfg.init_joint_noise
         right_q, right_base = self._right_pregrasp[self.bottle_index]
-        for hand, home in ((self.right, right_q), (self.left, joint_vector(LEFT_PREGRASP))):
-            q = home + rng.uniform(-noise, noise, size=len(JOINT_NAMES))
-            hand.reset_joints(np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]), home)
-        self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
-        base = np.zeros(len(BASE_JOINT_NAMES))
-        base[:3] = rng.uniform(-self.cfg.init_base_noise, self.cfg.init_base_noise, size=3)
-        self.left.reset_base(np.zeros(len(BASE_JOINT_NAMES)))  # the anchor is placed with the base at 0
-        self._place_left_hand()
-        self.left.reset_base(base)
+        # The jitter can push a fingertip into the cap (the pre-grasp leaves 3-5 mm): draw it again until no
+        # hand penetrates the bottle; the last try uses the pre-grasp itself, which is clear.
+        for attempt in range(RESET_TRIES):
+            last = attempt == RESET_TRIES - 1
+            noise = 0.0 if last else self.cfg.init_joint_noise
+            base_noise = 0.0 if last else self.cfg.init_base_noise
+            for hand, home in ((self.right, right_q), (self.left, joint_vector(LEFT_PREGRASP))):
+                q = home + rng.uniform(-noise, noise, size=len(JOINT_NAMES))
+                hand.reset_joints(np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]), home)
+            self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
+            base = np.zeros(len(BASE_JOINT_NAMES))
+            base[:3] = rng.uniform(-base_noise, base_noise, size=3)
+            self._place_left_hand()
+            self.left.reset_base(base)
+            if not self._hands_penetrate_bottle():
+                break
         self.cap_angle = 0.0
         self.initial_bottle_pos = np.zeros(3)
         self.initial_bottle_orn = np.array([0.0, 0.0, 0.0, 1.0])
         self.initial_left_palm = self.left.palm_centre()
 
+    def _hands_penetrate_bottle(self) -> bool:
+        """Whether a hand link overlaps the bottle in the current (reset) pose."""
+        return any(
+            point[8] < 0.0
+            for hand in (self.right, self.left)
+            for point in p.getClosestPoints(hand.body, self.bottle_id, 0.0, physicsClientId=self.client)
+        )
+
     def _place_left_hand(self) -> None:
         """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""
+        # Measure the palm from a fixed root pose with the base joints at 0, so that the placement does not
+        # depend on where the last episode left the hand (resets with one seed must be identical).
+        self.left.reset_base(np.zeros(len(BASE_JOINT_NAMES)))
+        self.left.set_root_pose(np.zeros(3), LEFT_HAND_ROTATION)
         palm = self.left.palm_centre_local()  # [3] in the forearm frame with the base joints at 0
         target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, 0.4 * self.bottle.body_height])
         self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
@@ -222,6 +247,12 @@ class BottleCapScene:
                     right_on_cap |= hand is self.right
         explained = False
         if abs(d_theta) > 1e-9 and cap_points:
+            driven = {h.body for h in (self.right, self.left) if not self._kicked(h)}
+            keep = [k for k, b in enumerate(cap_hands) if b in driven]
+            cap_points = [cap_points[k] for k in keep]
+            cap_hands = [cap_hands[k] for k in keep]
+            cap_links = [cap_links[k] for k in keep]
+        if abs(d_theta) > 1e-9 and cap_points:
             points = np.asarray(cap_points)  # [N, 3]
             velocities = np.array(
                 [
@@ -234,6 +265,11 @@ class BottleCapScene:
             explained = rotation_explained(d_theta, cap_speed, speeds, self.cfg.honesty.slip_tolerance)
         tracker.record(d_theta, explained or abs(d_theta) <= 1e-9, deepest, strongest, cap_speed)
         return right_on_cap
+
+    def _kicked(self, hand: _Hand) -> bool:
+        """A hand joint moves faster than its motors can drive it: the solver, not the hand, moved it."""
+        _, qd = hand.joint_state()
+        return bool(np.max(np.abs(qd)) > self.cfg.honesty.max_hand_joint_speed)
 
     # ----- geometry queries ----------------------------------------------------------------------------
     def bottle_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -279,8 +315,9 @@ class BottleCapScene:
 def _point_velocity(body: int, link: int, point: np.ndarray, client: int) -> np.ndarray:
     """World velocity (m/s) of a point fixed to a link."""
     state = p.getLinkState(body, link, computeLinkVelocity=1, physicsClientId=client)
-    com, lin, ang = np.asarray(state[0]), np.asarray(state[6]), np.asarray(state[7])
-    return lin + np.cross(ang, point - com)
+    (cx, cy, cz), (vx, vy, vz), (wx, wy, wz) = state[0], state[6], state[7]
+    rx, ry, rz = point[0] - cx, point[1] - cy, point[2] - cz
+    return np.array([vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx])
 
 
 class _Hand:
@@ -318,6 +355,8 @@ class _Hand:
         self.base_targets = np.zeros(len(BASE_JOINT_NAMES))
         self.base_home = np.zeros(len(BASE_JOINT_NAMES))
         self._configure_dynamics(links, prefix)
+        masses = [p.getDynamicsInfo(body, j, physicsClientId=self.client)[0] for j in links.values()]
+        self.weight = 9.81 * float(sum(masses))  # N, every link below the root
 
     def _configure_dynamics(self, links: dict[str, int], prefix: str) -> None:
         """Friction on every link; finger links get ``finger_inertia_scale`` times their inertia."""
@@ -386,8 +425,10 @@ class _Hand:
 
     def _send_base_targets(self) -> None:
         phys, c = self.scene.phys, self.client
+        # The z joint also carries the hand's weight, so that base_force is what the arm can push with.
+        forces = [phys.base_force, phys.base_force, phys.base_force + self.weight] + [phys.base_torque] * 3
         for k, j in enumerate(self.base_joints):
-            force = phys.base_force if k < 3 else phys.base_torque
+            force = forces[k]
             p.setJointMotorControl2(
                 self.body, int(j), p.POSITION_CONTROL, targetPosition=float(self.base_targets[k]), force=force,
                 positionGain=phys.position_gain, physicsClientId=c,

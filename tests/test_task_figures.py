@@ -1,0 +1,75 @@
+"""Task figures: fixed pixel sizes, byte-identical reruns, the scripted-motion table's shape."""
+
+import struct
+
+import numpy as np
+import pytest
+
+from vtao_lib import task_figures as tf
+from vtao_lib.assets.bottles import make_bottle_set
+from vtao_lib.config import DEFAULT_PROFILE, load_config
+
+SMOKE = DEFAULT_PROFILE.parent / "smoke.yaml"
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config(SMOKE)
+
+
+def png_size(path) -> tuple[int, int]:
+    """(width, height) from a PNG's IHDR chunk."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def test_bottle_gallery_size_and_reruns(cfg, tmp_path):
+    bottles = make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
+    a = tf.bottle_gallery(bottles, tmp_path / "a" / "bottles.png", seen=cfg.bottles.seen)
+    b = tf.bottle_gallery(bottles, tmp_path / "b.png", seen=cfg.bottles.seen)
+    assert png_size(a) == tf.GALLERY_PX
+    assert a.read_bytes() == b.read_bytes()
+    assert b"Software" not in a.read_bytes()
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["bottles.png"]  # no temp file left
+
+
+def test_ego_views_size_and_reruns(cfg, tmp_path):
+    sizes = [64, 32]
+    a = tf.ego_views(cfg, sizes, tmp_path / "a.png")
+    b = tf.ego_views(cfg, sizes, tmp_path / "b.png")
+    assert png_size(a) == (tf.EGO_PANEL_PX[0] * len(sizes), tf.EGO_PANEL_PX[1])
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_scene_figure_size(cfg, tmp_path):
+    assert png_size(tf.scene_figure(cfg, tmp_path / "scene.png")) == tf.SCENE_PX
+
+
+def test_scripted_motion_table_and_plot(cfg, tmp_path):
+    steps = 12
+    df = tf.scripted_motion(cfg, steps)
+    expected = ["step", "time_s", *tf.STAGE1_TERMS, "reward", *tf.MEASURED_COLUMNS, "tactile_on"]
+    assert list(df.columns) == expected
+    assert len(df) == steps and df["step"].tolist() == list(range(1, steps + 1))
+    assert np.isfinite(df.drop(columns="tactile_on").to_numpy(float)).all()
+    np.testing.assert_allclose(df["reward"], df[list(tf.STAGE1_TERMS)].sum(axis=1), rtol=1e-9, atol=1e-12)
+    again = tf.scripted_motion(cfg, steps)
+    assert df.equals(again)  # deterministic
+    a = tf.reward_plot(df, tmp_path / "a.png")
+    b = tf.reward_plot(again, tmp_path / "b.png")
+    assert png_size(a) == tf.REWARD_PX
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_scripted_motion_runs_past_the_episode_length(cfg):
+    steps = cfg.env.episode_length + 3  # the scripted run is not truncated at the profile's length
+    assert len(tf.scripted_motion(cfg, steps)) == steps
+
+
+def test_scripted_actions_shape_and_range():
+    actions = tf.scripted_actions(30)
+    assert actions.shape == (30, 46)
+    assert np.all(np.abs(actions) <= 1.0)
+    moving = sorted(np.flatnonzero(np.abs(actions).sum(axis=0)))
+    assert moving == sorted([tf.FF_FLEX, tf.MF_FLEX, tf.FF_ABD, tf.MF_ABD, tf.LEFT_BASE_Y])
