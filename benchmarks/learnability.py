@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+import torch
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -129,5 +129,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    np.seterr(all="ignore")
+    torch.set_num_threads(1)  # the workers need the cores; the policy is a small MLP
     main()

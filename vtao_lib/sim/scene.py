@@ -50,6 +50,7 @@ from vtao_lib.sim.pregrasp import (
 FINGER_LINKS = frozenset(LINK_NAMES) - {"forearm", "wrist", "palm"}
 TIP_KEYPOINTS = [KEYPOINT_NAMES.index(f"{d}_tip") for d in ("th", "ff", "mf", "rf", "lf")]
 PALM_CENTRE_LOCAL = np.array([0.0, -0.011, 0.035])  # m, palm surface centre in the palm link frame
+LEFT_MIN_GRASP_HEIGHT = 0.065  # m, keeps the left little finger off the table on short bottles
 LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
 RESET_TRIES = 10  # draws of the initial jitter before falling back to the pre-grasp pose itself
 
@@ -186,7 +187,8 @@ class BottleCapScene:
         self.left.reset_base(np.zeros(len(BASE_JOINT_NAMES)))
         self.left.set_root_pose(np.zeros(3), LEFT_HAND_ROTATION)
         palm = self.left.palm_centre_local()  # [3] in the forearm frame with the base joints at 0
-        target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, 0.4 * self.bottle.body_height])
+        height = max(0.4 * self.bottle.body_height, LEFT_MIN_GRASP_HEIGHT)
+        target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, height])
         self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
 
     # ----- control and physics -------------------------------------------------------------------------
@@ -425,8 +427,11 @@ class _Hand:
 
     def _send_base_targets(self) -> None:
         phys, c = self.scene.phys, self.client
-        # The z joint also carries the hand's weight, so that base_force is what the arm can push with.
-        forces = [phys.base_force, phys.base_force, phys.base_force + self.weight] + [phys.base_torque] * 3
+        # Each prismatic joint also carries its share of the hand's weight (its axis's vertical part), so
+        # that base_force is what the arm pushes with.
+        _, rot = self.root_frame()
+        vertical = np.abs(rot[2, :3])  # [3] |world z component| of the anchor's x, y, z axes
+        forces = [*(phys.base_force + self.weight * vertical), *([phys.base_torque] * 3)]
         for k, j in enumerate(self.base_joints):
             force = forces[k]
             p.setJointMotorControl2(
