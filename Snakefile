@@ -4,6 +4,7 @@
 #   snakemake --cores 2 --configfile config/smoke.yaml   # a tiny end-to-end run
 # Inputs (notebooks, config) are read from the workflow's folder; outputs go under the working directory,
 # so `--directory DIR` runs the whole workflow elsewhere.
+import sys
 from pathlib import Path
 
 import yaml
@@ -13,6 +14,7 @@ from vtao_lib.config import ConfigError, config_from_dict, to_dict
 configfile: f"{workflow.basedir}/config/default.yaml"
 
 BASE = Path(workflow.basedir)
+PAPERMILL = f"{sys.executable} -m papermill --kernel python3"
 try:
     CFG = config_from_dict(config)
 except ConfigError as err:
@@ -63,5 +65,5 @@ rule task:
         mem_mb=2000,
         runtime=20,
     shell:
-        "papermill {input.nb} {output.nb} -p config_path {input.config} -p image_size {params.image_size}"
+        "{PAPERMILL} {input.nb} {output.nb} -p config_path {input.config} -p image_size {params.image_size}"
         " -p figures_dir results/figures > {log} 2>&1"

@@ -87,7 +87,9 @@ def _atomic(write, path: Path, suffix: str) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--config", default="config/default.yaml")
     parser.add_argument("--out", default="artifacts/learnability")
     parser.add_argument("--seed", type=int, default=0)

@@ -21,7 +21,7 @@ env:
     finger_force: 0.6          # N·m
     wrist_force: 0.8           # N·m: the wrist orients the hand, the fingers twist
     base_force: 10.0           # N the arm pushes with (the z joint also carries the hand's weight)
-    base_torque: 10.0          # N·m
+    base_torque: 2.0           # N·m: more turns the thumb into a 100 N wedge against the body
     position_gain: 0.2
     finger_max_speed: 4.0      # rad/s, through the motor (not Bullet's maxJointVelocity)
     finger_action_window: 0.6  # rad: finger targets span the pre-grasp pose +- 0.6 (clipped to limits)

@@ -22,7 +22,6 @@ from typing import Any
 
 import yaml
 
-
 DEFAULT_PROFILE = Path(__file__).resolve().parents[1] / "config" / "default.yaml"
 """The CPU-scale profile of the checkout (the package is installed editable from it)."""
 
@@ -88,7 +87,9 @@ class HonestyConfig:
     max_penetration: float = _f(lo=0.0, doc="largest allowed hand-object penetration, m")
     max_contact_force: float = _f(lo=0.0, doc="largest allowed hand-object contact force, N")
     slip_tolerance: float = _f(lo=0.0, doc="rad/s the cap may outrun the touching hand point")
-    max_hand_joint_speed: float = _f(lo=0.0, doc="rad/s; a hand with a faster joint was kicked, explains nothing")
+    max_hand_joint_speed: float = _f(
+        lo=0.0, doc="rad/s; a hand with a faster joint was kicked, explains nothing"
+    )
 
 
 @dataclass(frozen=True)

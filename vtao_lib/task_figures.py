@@ -24,10 +24,9 @@ from matplotlib.figure import Figure
 from vtao_lib.assets.bottle_urdf import CAP_RGBA
 from vtao_lib.assets.bottles import SEEN_IDS, Bottle
 from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES, TACTILE_SENSORS
-from vtao_lib.config import DEFAULT_PROFILE, Config
+from vtao_lib.config import Config
 from vtao_lib.sim.camera import EYE
 
-REPO_ROOT = DEFAULT_PROFILE.parents[1]
 DPI = 100
 GALLERY_PX = (1000, 900)  # width, height of bottles.png
 EGO_PANEL_PX = (420, 600)  # width, height of one image size's column of ego_views.png
@@ -53,12 +52,6 @@ LEFT_APPROACH = -0.7  # left base y action at the end of its ramp (-y is toward 
 
 STAGE1_TERMS = ("left_distance", "left_contact", "right_angle", "right_speed", "right_approach")
 MEASURED_COLUMNS = ("cap_angle", "cap_angle_explained", "max_penetration", "max_contact_force")
-
-
-def repo_path(path: str | os.PathLike) -> Path:
-    """An absolute path as given; a relative one relative to the checkout (where ``config/`` is)."""
-    path = Path(path)
-    return path if path.is_absolute() else REPO_ROOT / path
 
 
 # ----- saving ---------------------------------------------------------------------------------------------

@@ -62,7 +62,9 @@ def make_ppo(venv: VecEnv, lc: LearnabilityConfig, seed: int, log_dir: Path | No
     )
 
 
-def evaluate(model: PPO, norm: VecNormalize, cfg: Config, stage: int, episodes: int, seed: int, bottles="seen"):
+def evaluate(
+    model: PPO, norm: VecNormalize, cfg: Config, stage: int, episodes: int, seed: int, bottles="seen"
+):
     """Deterministic episodes in one env; returns their summaries (see the env's ``episode_summary``)."""
     env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
     summaries = []
