@@ -17,13 +17,15 @@ import sys
 import time
 from pathlib import Path
 
+import pandas as pd
 import torch
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.config import load_config
+from vtao_lib.rl.curves import frame_strip, plot_training_curves
 from vtao_lib.rl.episode_stats import EpisodeStatsCallback, window_means
-from vtao_lib.rl.privileged import evaluate, make_ppo, make_vec_env, with_substeps_scaled
+from vtao_lib.rl.privileged import evaluate, make_ppo, make_vec_env, rollout_frames, with_substeps_scaled
 
 TARGETS = {
     "stage1_honest_success_min": 0.30,
@@ -86,6 +88,40 @@ def _atomic(write, path: Path, suffix: str) -> None:
     os.replace(tmp, path)
 
 
+def make_figures(cfg, out: Path, figures: Path, evals: list, stage1: tuple, stage2: tuple) -> list[str]:
+    """Training curves and a frame strip of each stage's final policy; returns the paths."""
+    honesty = cfg.env.honesty
+    limits = {
+        "min_explained_fraction": honesty.min_explained_fraction,
+        "max_penetration": honesty.max_penetration,
+        "max_contact_force": honesty.max_contact_force,
+    }
+    curve = pd.read_csv(out / "curve.csv")
+    paths = [plot_training_curves(curve, evals, limits, figures / f"learnability_{cfg.name}.png")]
+    for stage, (model, norm) in enumerate((stage1, stage2), start=1):
+        frames, captions = rollout_frames(model, norm, cfg, stage, 8, 30_000)
+        paths.append(
+            frame_strip(frames, captions, figures / f"learnability_{cfg.name}_stage{stage}_frames.png")
+        )
+    return [str(path) for path in paths]
+
+
+def replot(cfg, out: Path, figures: Path) -> None:
+    """Figures from a finished run's models, curve and JSON (no training)."""
+    from stable_baselines3 import PPO
+
+    result = json.loads((out / "learnability.json").read_text())
+    loaded = []
+    for stage in (1, 2):
+        norm = VecNormalize.load(str(out / f"stage{stage}_vecnormalize.pkl"), make_vec_env(cfg, stage, 1, 0))
+        loaded.append((PPO.load(str(out / f"stage{stage}_model.zip"), device="cpu"), norm))
+    evals = result["stage1"]["evals"] + result["stage2"]["evals"]
+    result["figures"] = make_figures(cfg, out, figures, evals, *loaded)
+    text = json.dumps(result, indent=2, default=float)
+    _atomic(lambda tmp: Path(tmp).write_text(text), out / "learnability.json", ".json")
+    print(text)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -93,17 +129,22 @@ def main() -> None:
     parser.add_argument("--config", default="config/default.yaml")
     parser.add_argument("--out", default="artifacts/learnability")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--figures", default="results/figures", help="folder of the curve and frame figures")
+    parser.add_argument("--replot", action="store_true", help="only redraw the figures of a finished run")
     args = parser.parse_args()
     cfg = load_config(args.config)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.replot:
+        replot(cfg, out, Path(args.figures))
+        return
     (out / "curve.csv").unlink(missing_ok=True)
 
     model1, norm1, curve1, evals1, wall1 = train_stage(cfg, 1, out, None, args.seed)
     final1 = evals1[-1]
     doubled = evaluate(model1, norm1, with_substeps_scaled(cfg, 2), 1, cfg.learnability.eval_episodes, 20_000)
     doubled_stats = window_means(doubled)
-    model2, _, curve2, evals2, wall2 = train_stage(cfg, 2, out, out / "stage1_model.zip", args.seed)
+    model2, norm2, curve2, evals2, wall2 = train_stage(cfg, 2, out, out / "stage1_model.zip", args.seed)
     final2 = evals2[-1]
 
     keep = doubled_stats["honest_success"] / final1["honest_success"] if final1["honest_success"] > 0 else 0.0
@@ -124,10 +165,12 @@ def main() -> None:
         "doubled_substeps_keep_ratio": keep,
         "curve_csv": str(out / "curve.csv"),
     }  # fmt: skip
+    result["figures"] = make_figures(
+        cfg, out, Path(args.figures), evals1 + evals2, (model1, norm1), (model2, norm2)
+    )
     text = json.dumps(result, indent=2, default=float)
     _atomic(lambda tmp: Path(tmp).write_text(text), out / "learnability.json", ".json")
     print(text)
-    del model2
 
 
 if __name__ == "__main__":

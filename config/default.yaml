@@ -33,6 +33,8 @@ env:
     base_reach: 0.08           # m: left base targets span the initial pose +- 8 cm
     base_turn: 0.4             # rad
     cap_mass: 0.02             # kg
+    cap_contact_stiffness: 4000.0  # N/m: a compliant grip surface; 20 N needs 5 mm (both honesty limits)
+    cap_contact_damping: 30.0  # N·s/m
     bottle_mass: 0.3           # kg
   reward:
     alpha1: -5.0

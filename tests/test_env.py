@@ -153,7 +153,7 @@ def test_object_state_at_reset(state_env):
     bottle = state_env.scene.bottle
     # The bottle frame sits at the world origin: its distance from the camera is |EYE|, and it is in front.
     position = obs["object_state"][:3]
-    assert np.linalg.norm(position) == pytest.approx(math.sqrt(0.30**2 + 0.12**2 + 0.40**2), abs=1e-5)
+    assert np.linalg.norm(position) == pytest.approx(math.sqrt(0.30**2 + 0.10**2 + 0.45**2), abs=1e-5)
     assert position[2] > 0
     # Width, height (cap included), depth of a bottle of revolution.
     size = [2 * bottle.body_radius, bottle.body_height + bottle.cap_height, 2 * bottle.body_radius]

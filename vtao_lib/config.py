@@ -58,6 +58,8 @@ class PhysicsConfig:
     base_reach: float = _f(lo=0.0, hi=0.15, doc="left base targets span initial +- this, m")
     base_turn: float = _f(lo=0.0, hi=1.5, doc="left base targets span initial +- this, rad")
     cap_mass: float = _f(lo=0.001, hi=1.0, doc="cap mass, kg")
+    cap_contact_stiffness: float = _f(lo=0.0, doc="N/m of the cap's compliant contact (0: rigid)")
+    cap_contact_damping: float = _f(lo=0.0, doc="N·s/m of the cap's compliant contact")
     bottle_mass: float = _f(lo=0.01, hi=5.0, doc="bottle body mass (stage 2), kg")
 
 

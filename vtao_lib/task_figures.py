@@ -16,18 +16,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pybullet as p
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PolyCollection
 from matplotlib.colors import ListedColormap
-from matplotlib.figure import Figure
 
 from vtao_lib.assets.bottle_urdf import CAP_RGBA
 from vtao_lib.assets.bottles import SEEN_IDS, Bottle
 from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES, TACTILE_SENSORS
 from vtao_lib.config import Config
+from vtao_lib.figures import new_figure, save_png
 from vtao_lib.sim.camera import EYE
 
-DPI = 100
 GALLERY_PX = (1000, 900)  # width, height of bottles.png
 EGO_PANEL_PX = (420, 600)  # width, height of one image size's column of ego_views.png
 SCENE_PX = (1100, 480)  # scene.png
@@ -52,28 +50,6 @@ LEFT_APPROACH = -0.7  # left base y action at the end of its ramp (-y is toward 
 
 STAGE1_TERMS = ("left_distance", "left_contact", "right_angle", "right_speed", "right_approach")
 MEASURED_COLUMNS = ("cap_angle", "cap_angle_explained", "max_penetration", "max_contact_force")
-
-
-# ----- saving ---------------------------------------------------------------------------------------------
-def _new_figure(px: tuple[int, int]) -> Figure:
-    fig = Figure(figsize=(px[0] / DPI, px[1] / DPI), dpi=DPI)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def save_png(fig: Figure, path: str | os.PathLike) -> Path:
-    """Write ``fig`` to ``path`` atomically, without the "Software" text chunk; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # same folder: os.replace stays atomic
-    try:
-        with open(tmp, "wb") as f:  # created with the umask's permissions, unlike mkstemp's 0600
-            fig.savefig(f, format="png", dpi=DPI, metadata={"Software": None})
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
 
 
 # ----- env helpers ------------------------------------------------------------------------------------
@@ -120,7 +96,7 @@ def bottle_gallery(
 ) -> Path:
     """Side views of the bottles (shaded body and cap meshes, one scale), name, seen/unseen, size in mm."""
     rows = -(-len(bottles) // columns)
-    fig = _new_figure(GALLERY_PX)
+    fig = new_figure(GALLERY_PX)
     axes = fig.subplots(rows, columns, sharex=True, sharey=True, squeeze=False)
     x_max = max(float(np.abs(b.body.vertices[:, 0]).max()) for b in bottles) + 0.006
     z_max = max(float(b.cap.bounds[1, 2]) for b in bottles) + 0.006
@@ -180,7 +156,7 @@ def ego_views(cfg: Config, sizes: Sequence[int], path: str | os.PathLike, bottle
         images = [env.camera.render(s, env.scene.client) for s in sizes]
     finally:
         env.close()
-    fig = _new_figure((EGO_PANEL_PX[0] * len(sizes), EGO_PANEL_PX[1]))
+    fig = new_figure((EGO_PANEL_PX[0] * len(sizes), EGO_PANEL_PX[1]))
     grid = fig.add_gridspec(2, len(sizes), height_ratios=[4.0, 0.55], hspace=0.28, wspace=0.35)
     for k, (size, image) in enumerate(zip(sizes, images, strict=True)):
         ax = fig.add_subplot(grid[0, k])
@@ -236,7 +212,7 @@ def scene_figure(cfg: Config, path: str | os.PathLike, bottle: int | None = None
         third = third_person_view(env.scene.client)
     finally:
         env.close()
-    fig = _new_figure(SCENE_PX)
+    fig = new_figure(SCENE_PX)
     grid = fig.add_gridspec(1, 2, width_ratios=[1.0, THIRD_PERSON_PX[0] / THIRD_PERSON_PX[1]], wspace=0.04)
     for k, (image, title) in enumerate(
         (
@@ -306,7 +282,7 @@ def reward_plot(df: pd.DataFrame, path: str | os.PathLike) -> Path:
     """Reward terms and total; cap angle and its explained part; penetration and contact force per step."""
     terms = [c for c in df.columns if c not in ("step", "time_s", "reward", "tactile_on", *MEASURED_COLUMNS)]
     t = df["time_s"].to_numpy()
-    fig = _new_figure(REWARD_PX)
+    fig = new_figure(REWARD_PX)
     ax_r, ax_a, ax_c = fig.subplots(3, 1, sharex=True)
     for name in terms:
         ax_r.plot(t, df[name], label=name, linewidth=1.3)

@@ -81,3 +81,26 @@ def evaluate(
     finally:
         env.close()
     return summaries
+
+
+def rollout_frames(model: PPO, norm: VecNormalize, cfg: Config, stage: int, n_frames: int, seed: int):
+    """One deterministic episode on a seen bottle; ``n_frames`` evenly spaced ego frames and captions."""
+    env = BimanualBottleCapEnv(
+        stage=stage, obs_keys=PRIVILEGED_KEYS, image_size=96, render_mode="rgb_array", config=cfg
+    )
+    frames, captions = [], []
+    keep = set(np.linspace(0, env.episode_length - 1, n_frames).round().astype(int).tolist())
+    try:
+        obs, _ = env.reset(seed=seed)
+        for t in range(env.episode_length):
+            batch = {key: value[None] for key, value in obs.items()}
+            action, _ = model.predict(norm.normalize_obs(batch), deterministic=True)
+            obs, _, terminated, truncated, info = env.step(np.asarray(action)[0])
+            if t in keep or terminated or truncated:
+                frames.append(env.render())
+                captions.append(f"t={t + 1} cap {info['cap_angle']:.2f} rad")
+            if terminated or truncated:
+                break
+    finally:
+        env.close()
+    return frames, captions

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as p
 
-EYE = np.array([-0.30, -0.12, 0.40])  # m, world; a seated person's head behind the table
-TARGET = np.array([0.0, 0.02, 0.08])  # m, world; between the bottle and the hands
+EYE = np.array([-0.30, -0.10, 0.45])  # m, world; a seated person's head behind the table
+TARGET = np.array([0.0, 0.02, 0.14])  # m, world; the cap and the fingers around it
 UP = np.array([0.0, 0.0, 1.0])
 FOV_DEG = 55.0
 NEAR, FAR = 0.05, 2.0

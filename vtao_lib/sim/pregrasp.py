@@ -38,9 +38,11 @@ RIGHT_SOLVED = {
     "FFJ3": 0.0, "FFJ2": 0.3, "FFJ1": 0.2, "MFJ3": 0.0, "MFJ2": 0.3, "MFJ1": 0.2,
     "THJ4": 0.9, "THJ3": 1.0, "THJ2": 0.0, "THJ1": 0.3, "THJ0": 0.3,
 }  # fmt: skip
-# Upper bounds that keep the first and middle fingers nearly straight: a hooked finger would reach under
-# the cap into the neck.
-RIGHT_SOLVED_MAX = {"FFJ2": 0.6, "FFJ1": 0.35, "MFJ2": 0.6, "MFJ1": 0.35}
+# Bounds on the first and middle fingers: nearly straight (a hooked finger would reach under the cap into
+# the neck), yet off the hyperextension stop (a finger held at its joint limit cannot yield outward, and a
+# sideways push then wedges it against the cap with forces no motor makes).
+RIGHT_SOLVED_MAX = {"FFJ2": 0.6, "FFJ1": 0.45, "MFJ2": 0.6, "MFJ1": 0.45}
+RIGHT_SOLVED_MIN = {"FFJ2": 0.25, "FFJ1": 0.2, "MFJ2": 0.25, "MFJ1": 0.2}
 
 # The thumb is shorter than the fingers: its height may give way to straight fingers.
 TIP_WEIGHTS = np.array([[1.0, 1.0, 0.15], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]])  # [3 tips, xyz]
@@ -81,7 +83,8 @@ def solve_right_pregrasp(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
     tips0 = keypoints(q0, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T  # [3, 3] world offsets from the forearm
     base0 = np.mean(targets - tips0, axis=0)
     upper = [min(JOINT_LIMITS[j, 1], RIGHT_SOLVED_MAX.get(JOINT_NAMES[j], np.inf)) for j in _SOLVED]
-    lo = np.concatenate([JOINT_LIMITS[_SOLVED, 0], base0 - 0.15])
+    lower = [max(JOINT_LIMITS[j, 0], RIGHT_SOLVED_MIN.get(JOINT_NAMES[j], -np.inf)) for j in _SOLVED]
+    lo = np.concatenate([lower, base0 - 0.15])
     hi = np.concatenate([upper, base0 + 0.15])
 
     def residuals(x: np.ndarray) -> np.ndarray:

@@ -133,6 +133,11 @@ class BottleCapScene:
                 self.bottle_id, link, lateralFriction=self.phys.lateral_friction, linearDamping=0.0,
                 angularDamping=0.0, physicsClientId=self.client,
             )  # fmt: skip
+        if self.phys.cap_contact_stiffness > 0:
+            p.changeDynamics(
+                self.bottle_id, self.cap_link, contactStiffness=self.phys.cap_contact_stiffness,
+                contactDamping=self.phys.cap_contact_damping, physicsClientId=self.client,
+            )  # fmt: skip
 
     # ----- reset ---------------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
@@ -432,10 +437,9 @@ class _Hand:
         _, rot = self.root_frame()
         vertical = np.abs(rot[2, :3])  # [3] |world z component| of the anchor's x, y, z axes
         forces = [*(phys.base_force + self.weight * vertical), *([phys.base_torque] * 3)]
-        for k, j in enumerate(self.base_joints):
-            force = forces[k]
+        for j, target, force in zip(self.base_joints, self.base_targets, forces, strict=True):
             p.setJointMotorControl2(
-                self.body, int(j), p.POSITION_CONTROL, targetPosition=float(self.base_targets[k]), force=force,
+                self.body, int(j), p.POSITION_CONTROL, targetPosition=float(target), force=float(force),
                 positionGain=phys.position_gain, physicsClientId=c,
             )  # fmt: skip
 
