@@ -54,7 +54,10 @@ rule task:
         nb=f"results/notebooks/00_task_{PROFILE}.ipynb",
         bottles="results/figures/bottles.png",
         scene="results/figures/scene.png",
+        ego="results/figures/ego_views.png",
+        rewards="results/figures/task_rewards.png",
     params:
+        papermill=PAPERMILL,
         image_size=CFG.env.image_size,
     log:
         f"logs/task_{PROFILE}.log",
@@ -65,5 +68,5 @@ rule task:
         mem_mb=2000,
         runtime=20,
     shell:
-        "{PAPERMILL} {input.nb} {output.nb} -p config_path {input.config} -p image_size {params.image_size}"
+        "{params.papermill} {input.nb} {output.nb} -p config_path {input.config} -p image_size {params.image_size}"
         " -p figures_dir results/figures > {log} 2>&1"
