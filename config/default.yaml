@@ -18,7 +18,7 @@ env:
     control_hz: 30             # the visual rate of the paper's capture
     solver_iterations: 30
     hand_self_collision: false
-    finger_force: 0.6          # N·m
+    finger_force: 0.4          # N·m: the distal joint then presses at most about 13 N
     wrist_force: 0.8           # N·m: the wrist orients the hand, the fingers twist
     base_force: 10.0           # N the arm pushes with (the z joint also carries the hand's weight)
     base_torque: 2.0           # N·m: more turns the thumb into a 100 N wedge against the body
@@ -33,8 +33,8 @@ env:
     base_reach: 0.08           # m: left base targets span the initial pose +- 8 cm
     base_turn: 0.4             # rad
     cap_mass: 0.02             # kg
-    cap_contact_stiffness: 4000.0  # N/m: a compliant grip surface; 20 N needs 5 mm (both honesty limits)
-    cap_contact_damping: 30.0  # N·s/m
+    cap_contact_stiffness: 6000.0  # N/m: a compliant grip surface (20 N at 3.3 mm)
+    cap_contact_damping: 40.0  # N·s/m
     bottle_mass: 0.3           # kg
   reward:
     alpha1: -5.0
