@@ -80,4 +80,4 @@ learnability:
 
 task_figures:
   image_sizes: [224, 96]
-  scripted_steps: 90
+  scripted_steps: 150

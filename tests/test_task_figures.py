@@ -65,11 +65,3 @@ def test_scripted_motion_table_and_plot(cfg, tmp_path):
 def test_scripted_motion_runs_past_the_episode_length(cfg):
     steps = cfg.env.episode_length + 3  # the scripted run is not truncated at the profile's length
     assert len(tf.scripted_motion(cfg, steps)) == steps
-
-
-def test_scripted_actions_shape_and_range():
-    actions = tf.scripted_actions(30)
-    assert actions.shape == (30, 46)
-    assert np.all(np.abs(actions) <= 1.0)
-    moving = sorted(np.flatnonzero(np.abs(actions).sum(axis=0)))
-    assert moving == sorted([tf.FF_FLEX, tf.MF_FLEX, tf.FF_ABD, tf.MF_ABD, tf.LEFT_BASE_Y])

@@ -21,10 +21,11 @@ from matplotlib.colors import ListedColormap
 
 from vtao_lib.assets.bottle_urdf import CAP_RGBA
 from vtao_lib.assets.bottles import SEEN_IDS, Bottle
-from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES, TACTILE_SENSORS
+from vtao_lib.assets.hand_model import TACTILE_SENSORS
 from vtao_lib.config import Config
 from vtao_lib.figures import new_figure, save_png
 from vtao_lib.sim.camera import EYE
+from vtao_lib.sim.scripted import twist_gait
 
 GALLERY_PX = (1000, 900)  # width, height of bottles.png
 EGO_PANEL_PX = (420, 600)  # width, height of one image size's column of ego_views.png
@@ -39,14 +40,6 @@ THIRD_PERSON_DISTANCE = 0.75  # m
 THIRD_PERSON_YAW = 15.0  # deg, PyBullet's yaw about world z
 THIRD_PERSON_PITCH = -35.0  # deg
 THIRD_PERSON_FOV = 50.0  # deg
-
-# Action indices of the scripted motion (ACTION_DIM = 46: 20 right joints, 20 left joints, 6 left base).
-FF_FLEX, MF_FLEX = ACTUATED_JOINT_NAMES.index("FFJ2"), ACTUATED_JOINT_NAMES.index("MFJ2")
-FF_ABD, MF_ABD = ACTUATED_JOINT_NAMES.index("FFJ3"), ACTUATED_JOINT_NAMES.index("MFJ3")
-LEFT_BASE_Y = 40 + 1
-PRESS = 0.35  # action of the right first/middle finger flexion at the end of the press ramp
-SWEEP = 0.6  # amplitude of the abduction sweep (action units)
-LEFT_APPROACH = -0.7  # left base y action at the end of its ramp (-y is toward the bottle)
 
 STAGE1_TERMS = ("left_distance", "left_contact", "right_angle", "right_speed", "right_approach")
 MEASURED_COLUMNS = ("cap_angle", "cap_angle_explained", "max_penetration", "max_contact_force")
@@ -231,29 +224,15 @@ def scene_figure(cfg: Config, path: str | os.PathLike, bottle: int | None = None
 
 
 # ----- scripted motion --------------------------------------------------------------------------------
-def scripted_actions(steps: int) -> np.ndarray:
-    """[steps, 46] deterministic actions: right first/middle finger flexion ramped to press the cap over the
-    first third, then their abduction swept sinusoidally (two periods); the left base y ramped toward
-    the bottle over the first half; every other component 0 (the pre-grasp pose)."""
-    t = np.arange(1, steps + 1)
-    ramp = max(steps // 3, 1)
-    actions = np.zeros((steps, 46))
-    actions[:, [FF_FLEX, MF_FLEX]] = (PRESS * np.minimum(t / ramp, 1.0))[:, None]
-    phase = np.clip(t - ramp, 0, None) / max(steps - ramp, 1)  # 0 -> 1 over the sweep
-    actions[:, [FF_ABD, MF_ABD]] = (SWEEP * np.sin(2.0 * np.pi * 2.0 * phase))[:, None]
-    actions[:, LEFT_BASE_Y] = LEFT_APPROACH * np.minimum(t / max(steps // 2, 1), 1.0)
-    return actions
-
-
 def scripted_motion(cfg: Config, steps: int, bottle: int | None = None, stage: int = 1) -> pd.DataFrame:
-    """One row per control step of :func:`scripted_actions`: every reward term, the reward, the cap angle
-    (and its part explained by a touching hand point), the step's deepest penetration (m) and largest
-    contact force (N), and how many tactile sensors read 1."""
+    """One row per control step of the twist gait (``sim.scripted``): every reward term, the reward, the
+    cap angle (and its part explained by a touching hand point), the step's deepest penetration (m) and
+    largest contact force (N), and how many tactile sensors read 1."""
     env = _make_env(cfg, 16, obs_keys=("tactile",), stage=stage, episode_length=steps)
     rows = []
     try:
         _reset(env, cfg, bottle)
-        for k, action in enumerate(scripted_actions(steps)):
+        for k, action in enumerate(twist_gait(steps)):
             obs, reward, terminated, truncated, info = env.step(action)
             rows.append(
                 {
@@ -276,6 +255,24 @@ def scripted_motion(cfg: Config, steps: int, bottle: int | None = None, stage: i
     }
     df.attrs["caption"] = f"{_caption(cfg, bottle).replace('after reset', 'scripted motion')}, stage {stage}"
     return df
+
+
+def gait_table(cfg: Config, steps: int, bottles: Sequence[int]) -> pd.DataFrame:
+    """The scripted twist gait on each bottle: its episode summary (cap angle, explained fraction,
+    penetration, force, success and honest success), one row per bottle."""
+    env = _make_env(cfg, 16, obs_keys=("tactile",), episode_length=steps)
+    rows = []
+    try:
+        for bottle in bottles:
+            env.reset(seed=cfg.seed, options={"bottle": int(bottle)})
+            for action in twist_gait(steps):
+                _, _, terminated, truncated, info = env.step(action)
+                if terminated or truncated:
+                    break
+            rows.append(info["episode_summary"])
+    finally:
+        env.close()
+    return pd.DataFrame(rows).set_index("bottle")
 
 
 def reward_plot(df: pd.DataFrame, path: str | os.PathLike) -> Path:

@@ -1,0 +1,70 @@
+"""The scripted twist gait: its actions, and that the env counts a friction-driven twist as explained."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES
+from vtao_lib.config import load_config
+from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.sim.scripted import twist_gait
+
+GAIT_BOTTLE = 3  # a seen bottle on which the open-loop gait unscrews the cap
+
+
+def test_gait_actions_move_only_the_twisting_and_grasping_joints():
+    actions = twist_gait(24, period=12)
+    assert actions.shape == (24, 46)
+    assert np.all(np.abs(actions) <= 1.0)
+    ff2, ff3 = ACTUATED_JOINT_NAMES.index("FFJ2"), ACTUATED_JOINT_NAMES.index("FFJ3")
+    # First step of a period: press (1.0) with the abduction at +amplitude; half a period later: lift, -1.
+    assert actions[0, ff2] == 1.0 and actions[0, ff3] == 1.0
+    assert actions[6, ff2] == -0.6 and actions[6, ff3] == pytest.approx(-1.0)
+    assert actions[12, ff3] == 1.0  # the next period starts again
+    right_moving = set(np.flatnonzero(np.abs(actions[:, :20]).sum(axis=0)))
+    names = {"FFJ2", "MFJ2", "FFJ3", "MFJ3"}
+    assert right_moving == {ACTUATED_JOINT_NAMES.index(n) for n in names}
+    assert actions[-1, 41] == pytest.approx(-0.8)  # left base y, toward the bottle
+    with pytest.raises(ValueError, match="period"):
+        twist_gait(10, period=1)
+
+
+def _run_gait(physics_hz: int | None = None, amplitude: float = 1.0, steps: int = 120) -> dict:
+    cfg = load_config()
+    if physics_hz is not None:
+        physics = dataclasses.replace(cfg.env.physics, physics_hz=physics_hz)
+        cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, physics=physics))
+    env = BimanualBottleCapEnv(stage=1, obs_keys=("tactile",), episode_length=steps, config=cfg)
+    try:
+        env.reset(seed=0, options={"bottle": GAIT_BOTTLE})
+        for action in twist_gait(steps, amplitude=amplitude):
+            _, _, terminated, truncated, info = env.step(action)
+        assert terminated or truncated
+        return info["episode_summary"]
+    finally:
+        env.close()
+
+
+def test_friction_twist_is_an_honest_success():
+    summary = _run_gait()
+    assert summary["cap_angle"] > 4.0
+    assert summary["explained_fraction"] > 0.9
+    assert summary["max_penetration"] < 0.005
+    assert summary["max_contact_force"] < 20.0
+    assert summary["honest_success"]
+
+
+def test_twist_survives_doubled_substeps():
+    base, doubled = _run_gait(), _run_gait(physics_hz=960)
+    assert doubled["cap_angle"] > 4.0
+    assert doubled["cap_angle"] == pytest.approx(base["cap_angle"], rel=0.3)
+
+
+def test_reversed_gait_screws_the_cap_on_and_is_explained_too():
+    summary = _run_gait(amplitude=-1.0, steps=60)
+    assert summary["cap_angle"] < -0.5
+    assert summary["explained_fraction"] > 0.9
+    assert not summary["success"]
