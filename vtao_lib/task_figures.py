@@ -24,7 +24,7 @@ from vtao_lib.assets.bottles import SEEN_IDS, Bottle
 from vtao_lib.assets.hand_model import TACTILE_SENSORS
 from vtao_lib.config import Config
 from vtao_lib.figures import new_figure, save_png
-from vtao_lib.sim.camera import EYE
+from vtao_lib.sim.camera import EYE, render_rgb
 from vtao_lib.sim.scripted import twist_gait
 
 GALLERY_PX = (1000, 900)  # width, height of bottles.png
@@ -176,17 +176,7 @@ def third_person_view(client: int, width: int = THIRD_PERSON_PX[0], height: int 
         physicsClientId=client,
     )
     proj = p.computeProjectionMatrixFOV(THIRD_PERSON_FOV, width / height, 0.05, 3.0, physicsClientId=client)
-    _, _, rgba, _, _ = p.getCameraImage(
-        width,
-        height,
-        view,
-        proj,
-        renderer=p.ER_TINY_RENDERER,
-        flags=p.ER_NO_SEGMENTATION_MASK,
-        shadow=0,
-        physicsClientId=client,
-    )
-    return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+    return render_rgb(width, height, view, proj, client)
 
 
 def _add_marker(client: int, position, rgba, radius: float = 0.012) -> None:

@@ -45,14 +45,19 @@ class HeadCamera:
             raise ValueError(f"image_size: expected at least 16 px, got {size}")
         view = p.computeViewMatrix(self.eye.tolist(), self.target.tolist(), self.up.tolist())
         proj = p.computeProjectionMatrixFOV(self.fov_deg, 1.0, NEAR, FAR)
-        _, _, rgba, _, _ = p.getCameraImage(
-            size,
-            size,
-            view,
-            proj,
-            renderer=p.ER_TINY_RENDERER,
-            flags=p.ER_NO_SEGMENTATION_MASK,
-            shadow=0,
-            physicsClientId=client,
-        )
-        return np.asarray(rgba, dtype=np.uint8).reshape(size, size, 4)[:, :, :3]
+        return render_rgb(size, size, view, proj, client)
+
+
+def render_rgb(width: int, height: int, view: list, proj: list, client: int) -> np.ndarray:
+    """[height, width, 3] uint8 RGB image of a view and projection matrix (TinyRenderer, no shadows)."""
+    _, _, rgba, _, _ = p.getCameraImage(
+        width,
+        height,
+        view,
+        proj,
+        renderer=p.ER_TINY_RENDERER,
+        flags=p.ER_NO_SEGMENTATION_MASK,
+        shadow=0,
+        physicsClientId=client,
+    )
+    return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
