@@ -197,13 +197,14 @@ class BottleCapScene:
         c_flag = False
         start = self.cap_angle
         link_force: dict[tuple[int, int], float] = {}  # (hand body, link) -> summed normal force, N
+        before = self._cap_joint_angle()
         for _ in range(self.substeps):
-            before = self._cap_joint_angle()
             p.stepSimulation(physicsClientId=self.client)
             after, cap_speed = self._cap_joint_state()
             d_theta = after - before
             c_flag |= self._measure_contacts(d_theta, cap_speed, tracker, link_force)
             self.cap_angle += d_theta
+            before = after
         tracker.record_link_force(max(link_force.values(), default=0.0) / self.substeps)
         return StepMeasurement(self.cap_angle - start, c_flag, tracker)
 
