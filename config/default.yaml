@@ -6,7 +6,7 @@ seed: 0
 device: auto
 
 env:
-  episode_length: 200          # control steps (6.7 s at 30 Hz)
+  episode_length: 100          # control steps (6.7 s at 15 Hz)
   image_size: 96               # px; the paper uses 224 (paper.yaml)
   tactile_threshold: 0.05      # N; a sensor reads 1 above it (sim analogue of the glove's 0.4 V)
   init_joint_noise: 0.05       # rad
@@ -15,7 +15,7 @@ env:
   fall_distance: 0.15          # m; stage 2 ends when the bottle is pushed further
   physics:
     physics_hz: 480            # see README "Physics settings": 240 Hz lets fast fingers spin the cap
-    control_hz: 30             # the visual rate of the paper's capture
+    control_hz: 15             # 32 substeps; at 30 Hz PPO found no twist in 113k steps (README)
     solver_iterations: 30
     hand_self_collision: false
     finger_force: 0.4          # N·m: the distal joint then presses at most about 13 N
@@ -25,8 +25,8 @@ env:
     position_gain: 0.2
     finger_max_speed: 4.0      # rad/s, through the motor (not Bullet's maxJointVelocity)
     finger_action_window: 0.6  # rad: finger targets span the pre-grasp pose +- 0.6 (clipped to limits)
-    target_rate_limit: 0.15    # rad per control step (4.5 rad/s at 30 Hz)
-    base_rate_limit: 0.01      # m (or rad) per control step
+    target_rate_limit: 0.3     # rad per control step (4.5 rad/s at 15 Hz)
+    base_rate_limit: 0.02      # m (or rad) per control step (0.3 m/s)
     finger_inertia_scale: 3.0
     lateral_friction: 1.0
     cap_joint_friction: 0.05   # N·m: a loosened cap; random rubbing does not turn it far
@@ -63,8 +63,8 @@ bottles:
   unseen: [10, 11, 12, 13, 14]
 
 learnability:
-  stage1_timesteps: 300000
-  stage2_timesteps: 200000
+  stage1_timesteps: 150000
+  stage2_timesteps: 100000
   n_envs: 2
   n_steps: 256
   batch_size: 256
@@ -76,8 +76,8 @@ learnability:
   net_arch: [256, 256, 128]
   log_std_init: -0.5
   eval_episodes: 10
-  eval_every: 50000
+  eval_every: 30000
 
 task_figures:
   image_sizes: [224, 96]
-  scripted_steps: 150
+  scripted_steps: 100

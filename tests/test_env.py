@@ -24,7 +24,7 @@ IMAGE = 32
 # 14-16 rf, 17-19 lf; the right hand's 20 first, then the left hand's).
 FF_DISTAL, MF_DISTAL = 10, 13
 # Right-hand action components, in ACTUATED_JOINT_NAMES order (WRJ1, WRJ0, FFJ3, FFJ2, FFJ1, MFJ3, ...).
-FF_FLEX, MF_FLEX = [3, 4], [6, 7]
+FF_FLEX, MF_FLEX = [3], [6]  # FFJ2, MFJ2 (MCP flexion) in the action
 EYE = np.array([-0.30, -0.12, 0.40])  # the head camera's position (camera.py), m
 
 
@@ -416,18 +416,19 @@ def test_tactile_turns_on_when_pressed_and_off_when_lifted(state_env):
     }
     press = np.zeros(46)
     press[FF_FLEX + MF_FLEX] = 0.5  # flex the first and middle fingers toward the palm, into the cap
-    obs, *_ = env.step(press)
     pressed = []
-    for sensor, link in links.items():
-        force = sum(
-            pt[9]
-            for pt in p.getContactPoints(
-                scene.right.body, scene.bottle_id, linkIndexA=link, physicsClientId=c
+    for _ in range(3):
+        obs, *_ = env.step(press)
+        for sensor, link in links.items():
+            force = sum(
+                pt[9]
+                for pt in p.getContactPoints(
+                    scene.right.body, scene.bottle_id, linkIndexA=link, physicsClientId=c
+                )
             )
-        )
-        assert obs["tactile"][sensor] == float(force > threshold), sensor
-        if force > threshold:
-            pressed.append(sensor)
+            assert obs["tactile"][sensor] == float(force > threshold), sensor
+            if force > threshold:
+                pressed.append(sensor)
     assert pressed, "neither fingertip pressed the cap"
     # Lift the right hand 15 cm: every right-hand sensor goes off.
     root, rotation = scene.right.root_frame()

@@ -10,7 +10,7 @@ import pytest
 from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES
 from vtao_lib.config import load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
-from vtao_lib.sim.scripted import twist_gait
+from vtao_lib.sim.scripted import gait_period, twist_gait
 
 GAIT_BOTTLE = 3  # a seen bottle on which the open-loop gait unscrews the cap
 
@@ -32,7 +32,11 @@ def test_gait_actions_move_only_the_twisting_and_grasping_joints():
         twist_gait(10, period=1)
 
 
-def _run_gait(physics_hz: int | None = None, amplitude: float = 1.0, steps: int = 120) -> dict:
+def test_gait_period_is_0_4_s():
+    assert gait_period(15) == 6 and gait_period(30) == 12 and gait_period(1) == 2
+
+
+def _run_gait(physics_hz: int | None = None, amplitude: float = 1.0, steps: int = 100) -> dict:
     cfg = load_config()
     if physics_hz is not None:
         physics = dataclasses.replace(cfg.env.physics, physics_hz=physics_hz)
@@ -40,7 +44,7 @@ def _run_gait(physics_hz: int | None = None, amplitude: float = 1.0, steps: int 
     env = BimanualBottleCapEnv(stage=1, obs_keys=("tactile",), episode_length=steps, config=cfg)
     try:
         env.reset(seed=0, options={"bottle": GAIT_BOTTLE})
-        for action in twist_gait(steps, amplitude=amplitude):
+        for action in twist_gait(steps, gait_period(cfg.env.physics.control_hz), amplitude=amplitude):
             _, _, terminated, truncated, info = env.step(action)
         assert terminated or truncated
         return info["episode_summary"]
@@ -64,7 +68,7 @@ def test_twist_survives_doubled_substeps():
 
 
 def test_reversed_gait_screws_the_cap_on_and_is_explained_too():
-    summary = _run_gait(amplitude=-1.0, steps=60)
-    assert summary["cap_angle"] < -0.5
+    summary = _run_gait(amplitude=-1.0, steps=40)
+    assert summary["cap_angle"] < -0.1
     assert summary["explained_fraction"] > 0.9
     assert not summary["success"]

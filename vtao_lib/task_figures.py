@@ -25,7 +25,7 @@ from vtao_lib.assets.hand_model import TACTILE_SENSORS
 from vtao_lib.config import Config
 from vtao_lib.figures import new_figure, save_png
 from vtao_lib.sim.camera import EYE, render_rgb
-from vtao_lib.sim.scripted import twist_gait
+from vtao_lib.sim.scripted import gait_period, twist_gait
 
 GALLERY_PX = (1000, 900)  # width, height of bottles.png
 EGO_PANEL_PX = (420, 600)  # width, height of one image size's column of ego_views.png
@@ -222,7 +222,7 @@ def scripted_motion(cfg: Config, steps: int, bottle: int | None = None, stage: i
     rows = []
     try:
         _reset(env, cfg, bottle)
-        for k, action in enumerate(twist_gait(steps)):
+        for k, action in enumerate(twist_gait(steps, gait_period(cfg.env.physics.control_hz))):
             obs, reward, terminated, truncated, info = env.step(action)
             rows.append(
                 {
@@ -255,7 +255,7 @@ def gait_table(cfg: Config, steps: int, bottles: Sequence[int]) -> pd.DataFrame:
     try:
         for bottle in bottles:
             env.reset(seed=cfg.seed, options={"bottle": int(bottle)})
-            for action in twist_gait(steps):
+            for action in twist_gait(steps, gait_period(cfg.env.physics.control_hz)):
                 _, _, terminated, truncated, info = env.step(action)
                 if terminated or truncated:
                     break

@@ -22,10 +22,19 @@ SWEEPING_FINGERS = ("FFJ3", "MFJ3")
 LEFT_CLOSING = ("FFJ2", "FFJ1", "MFJ2", "MFJ1", "RFJ2", "RFJ1", "LFJ2", "LFJ1")
 
 
+GAIT_PERIOD_S = 0.4  # s, one press-sweep-lift-return cycle
+
+
+def gait_period(control_hz: int) -> int:
+    """Control steps of one gait cycle at a control rate."""
+    return max(round(GAIT_PERIOD_S * control_hz), 2)
+
+
 def twist_gait(
-    steps: int, period: int = 12, press: float = 1.0, amplitude: float = 1.0, approach: float = -0.8
+    steps: int, period: int, press: float = 1.0, amplitude: float = 1.0, approach: float = -0.8
 ) -> np.ndarray:
-    """[steps, 46] actions of the gait; every other component stays 0 (the pre-grasp pose)."""
+    """[steps, 46] actions of the gait, ``period`` control steps a cycle; every other component stays 0
+    (the pre-grasp pose)."""
     if period < 2:
         raise ValueError(f"period: expected at least 2 control steps, got {period}")
     t = np.arange(steps)
