@@ -17,7 +17,6 @@ from vtao_lib.assets.hand_model import (
     ACTUATED_JOINT_NAMES,
     BASE_JOINT_NAMES,
     COUPLED_JOINTS,
-    FINGERTIP_LINKS,
     JOINT_LIMITS,
     JOINT_NAMES,
     KEYPOINT_NAMES,
@@ -56,12 +55,9 @@ class Hand:
         self.coupled = np.array(
             [[JOINT_NAMES.index(j0), JOINT_NAMES.index(j1)] for j0, j1 in COUPLED_JOINTS.items()]
         )
-        self.floating = (prefix + BASE_JOINT_NAMES[0]) in index
-        self.base_joints = (
-            np.array([index[prefix + n] for n in BASE_JOINT_NAMES]) if self.floating else np.zeros(0, int)
-        )
+        floating = (prefix + BASE_JOINT_NAMES[0]) in index
+        self.base_joints = np.array([index[prefix + n] for n in BASE_JOINT_NAMES] if floating else [], int)
         self.palm_link = links[prefix + "palm"]
-        self.tip_links = [links[prefix + name] for name in FINGERTIP_LINKS]
         self.sensor_of_link = {
             links[prefix + link]: s for s, (_, names) in enumerate(TACTILE_SENSORS) for link in names
         }

@@ -1,9 +1,10 @@
 """Pre-grasp poses: where each hand starts, solved per bottle from the hand's forward kinematics.
 
 Right hand (fixed base, fingers down, palm toward the person): the first and middle fingertips rest
-beside the cap on its far side (+x) and the thumb tip on its near side (-x), all at the cap's mid-height,
-a few millimetres off its surface. Turning the cap is then a matter of moving the fingertips sideways
-(abduction, J3) and the thumb against them. Left hand (floating base, fingers forward, palm toward the
+beside the cap on its far side (+x) at its mid-height, a few millimetres off its surface; the thumb is
+aimed at the near side but, shorter than the fingers, ends above the cap (its height is weighted down in
+the fit). Turning the cap is then a matter of pressing the fingertips and moving them sideways
+(abduction, J3). Left hand (floating base, fingers forward, palm toward the
 bottle): its palm faces the body 6 cm off its surface (the paper's stage-2 target offset).
 """
 
