@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 CORES ?= 2
 CONFIG ?= config/default.yaml
 
-.PHONY: reproduce test lint format bench smoke dry-run clean-venv
+.PHONY: reproduce test lint format bench learnability smoke dry-run clean-venv
 
 $(STAMP): environment.lock pyproject.toml
 	rm -rf $(VENV)
@@ -41,7 +41,10 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix .
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/env_speed.py
+	$(BIN)/python benchmarks/env_speed.py --config $(CONFIG) --out results/benchmarks/env_speed.json
+
+learnability: $(STAMP)   # about 50 min on 2 cores at the default scale
+	$(BIN)/python benchmarks/learnability.py --config $(CONFIG) --out artifacts/learnability
 
 clean-venv:
 	rm -rf $(VENV)

@@ -106,7 +106,18 @@ def make_figures(cfg, out: Path, figures: Path, evals: list, stage1: tuple, stag
     return [str(path) for path in paths]
 
 
-def replot(cfg, out: Path, figures: Path) -> None:
+def publish(result: dict, out: Path, report: Path, profile: str) -> str:
+    """Write the result JSON into ``out`` and, with the curve CSV, into ``report``; returns the JSON text."""
+    text = json.dumps(result, indent=2, default=float)
+    report.mkdir(parents=True, exist_ok=True)
+    for path in (out / "learnability.json", report / f"learnability_{profile}.json"):
+        _atomic(lambda tmp, path=path: Path(tmp).write_text(text), path, ".json")
+    curve = (out / "curve.csv").read_text()
+    _atomic(lambda tmp: Path(tmp).write_text(curve), report / f"learnability_{profile}_curve.csv", ".csv")
+    return text
+
+
+def replot(cfg, out: Path, figures: Path, report: Path) -> None:
     """Figures from a finished run's models, curve and JSON (no training)."""
     from stable_baselines3 import PPO
 
@@ -117,9 +128,7 @@ def replot(cfg, out: Path, figures: Path) -> None:
         loaded.append((PPO.load(str(out / f"stage{stage}_model.zip"), device="cpu"), norm))
     evals = result["stage1"]["evals"] + result["stage2"]["evals"]
     result["figures"] = make_figures(cfg, out, figures, evals, *loaded)
-    text = json.dumps(result, indent=2, default=float)
-    _atomic(lambda tmp: Path(tmp).write_text(text), out / "learnability.json", ".json")
-    print(text)
+    print(publish(result, out, report, cfg.name))
 
 
 def main() -> None:
@@ -131,12 +140,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--figures", default="results/figures", help="folder of the curve and frame figures")
     parser.add_argument("--replot", action="store_true", help="only redraw the figures of a finished run")
+    parser.add_argument("--report", default="results/benchmarks", help="folder of the published JSON, curve")
     args = parser.parse_args()
     cfg = load_config(args.config)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.replot:
-        replot(cfg, out, Path(args.figures))
+        replot(cfg, out, Path(args.figures), Path(args.report))
         return
     (out / "curve.csv").unlink(missing_ok=True)
 
@@ -168,9 +178,7 @@ def main() -> None:
     result["figures"] = make_figures(
         cfg, out, Path(args.figures), evals1 + evals2, (model1, norm1), (model2, norm2)
     )
-    text = json.dumps(result, indent=2, default=float)
-    _atomic(lambda tmp: Path(tmp).write_text(text), out / "learnability.json", ".json")
-    print(text)
+    print(publish(result, out, Path(args.report), cfg.name))
 
 
 if __name__ == "__main__":

@@ -52,6 +52,7 @@ def test_tiny_budget_run_trains_both_stages_and_reports(tmp_path):
     out, figures = tmp_path / "run", tmp_path / "figures"
     script, smoke = str(ROOT / "benchmarks/learnability.py"), str(ROOT / "config/smoke.yaml")
     cmd = [sys.executable, script, "--config", smoke, "--out", str(out), "--figures", str(figures)]
+    cmd += ["--report", str(tmp_path / "report")]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert run.returncode == 0, run.stderr[-2000:]
     result = json.loads(run.stdout)
@@ -60,5 +61,6 @@ def test_tiny_budget_run_trains_both_stages_and_reports(tmp_path):
     stages = [row["stage"] for row in csv.DictReader((out / "curve.csv").open())]
     assert stages[0] == "1" and stages[-1] == "2"
     assert result["stage1"]["final_eval"]["timesteps"] >= 256
+    assert json.loads((tmp_path / "report/learnability_smoke.json").read_text()) == result
     for path in result["figures"]:
         assert Path(path).stat().st_size > 1000
