@@ -3,7 +3,8 @@
 Trains stable-baselines3 PPO on (joint_pos, joint_vel, object_state) for the learnability budgets of a
 profile, evaluates deterministic policies along training, evaluates the final stage-1 policy again with
 the physics substeps doubled, and prints one JSON object with the curves, the targets and whether each was
-met. Training curves go to <out>/curve.csv as they happen; a stage whose model exists is not trained again.
+met. Training curves go to <out>/curve.csv as they happen. A stage that an earlier run of the same config
+finished is reused, so an interrupted run resumes at the stage it was in.
 
     python benchmarks/learnability.py --config config/default.yaml --out artifacts/learnability
 """
@@ -22,9 +23,9 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
 
-from vtao_lib.config import load_config
+from vtao_lib.config import load_config, to_dict
 from vtao_lib.rl.curves import frame_strip, plot_training_curves
-from vtao_lib.rl.episode_stats import EpisodeStatsCallback, window_means
+from vtao_lib.rl.episode_stats import EpisodeStatsCallback, append_csv_row, window_means
 from vtao_lib.rl.privileged import evaluate, make_ppo, make_vec_env, rollout_frames, with_substeps_scaled
 
 TARGETS = {
@@ -56,8 +57,28 @@ class PeriodicEval(BaseCallback):
         print(f"[eval] {json.dumps(point)}", file=sys.stderr, flush=True)
 
 
+def _finished_stage(cfg, stage: int, out: Path):
+    """A stage of an earlier run with this very config: (model, norm, rows, evals, wall), else None."""
+    from stable_baselines3 import PPO
+
+    done = out / f"stage{stage}_done.json"
+    if not done.exists():
+        return None
+    record = json.loads(done.read_text())
+    if record["config"] != to_dict(cfg):
+        return None
+    norm = VecNormalize.load(str(out / f"stage{stage}_vecnormalize.pkl"), make_vec_env(cfg, stage, 1, 0))
+    model = PPO.load(str(out / f"stage{stage}_model.zip"), device="cpu")
+    print(f"[resume] stage {stage} of an earlier run is reused", file=sys.stderr, flush=True)
+    return model, norm, record["rows"], record["evals"], record["wall_s"]
+
+
 def train_stage(cfg, stage: int, out: Path, init_from: Path | None, seed: int):
-    """Train one stage (resuming nothing inside a stage); returns model path, curve rows, eval points."""
+    """Train one stage, or reuse it when an earlier run of the same config finished it; returns the model,
+    its VecNormalize, the curve rows, the evaluation points and the wall time."""
+    finished = _finished_stage(cfg, stage, out)
+    if finished is not None:
+        return finished
     lc = cfg.learnability
     model_path, norm_path = out / f"stage{stage}_model.zip", out / f"stage{stage}_vecnormalize.pkl"
     steps = lc.stage1_timesteps if stage == 1 else lc.stage2_timesteps
@@ -79,7 +100,19 @@ def train_stage(cfg, stage: int, out: Path, init_from: Path | None, seed: int):
     _atomic(lambda tmp: model.save(tmp), model_path, ".zip")
     _atomic(lambda tmp: norm.save(tmp), norm_path, ".pkl")
     norm.close()
+    record = {"config": to_dict(cfg), "rows": stats.rows, "evals": evals.points, "wall_s": wall}
+    text = json.dumps(record, default=float)
+    _atomic(lambda tmp: Path(tmp).write_text(text), out / f"stage{stage}_done.json", ".json")
     return model, norm, stats.rows, evals.points, wall
+
+
+def _restart_curve(cfg, out: Path) -> None:
+    """curve.csv keeps the rows of a reusable stage 1 and nothing of an interrupted stage."""
+    (out / "curve.csv").unlink(missing_ok=True)
+    done = out / "stage1_done.json"
+    if done.exists() and json.loads(done.read_text())["config"] == to_dict(cfg):
+        for row in json.loads(done.read_text())["rows"]:
+            append_csv_row(out / "curve.csv", row)
 
 
 def _atomic(write, path: Path, suffix: str) -> None:
@@ -148,7 +181,7 @@ def main() -> None:
     if args.replot:
         replot(cfg, out, Path(args.figures), Path(args.report))
         return
-    (out / "curve.csv").unlink(missing_ok=True)
+    _restart_curve(cfg, out)
 
     model1, norm1, curve1, evals1, wall1 = train_stage(cfg, 1, out, None, args.seed)
     final1 = evals1[-1]

@@ -64,3 +64,10 @@ def test_tiny_budget_run_trains_both_stages_and_reports(tmp_path):
     assert json.loads((tmp_path / "report/learnability_smoke.json").read_text()) == result
     for path in result["figures"]:
         assert Path(path).stat().st_size > 1000
+    # A second run of the same config reuses both finished stages instead of training them again.
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "[resume] stage 1" in again.stderr and "[resume] stage 2" in again.stderr
+    rerun = json.loads(again.stdout)
+    assert rerun["stage1"]["evals"] == result["stage1"]["evals"]
+    assert rerun["stage2"]["curve_last"] == result["stage2"]["curve_last"]
