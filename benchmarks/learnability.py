@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 import torch
+from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -57,18 +58,21 @@ class PeriodicEval(BaseCallback):
         print(f"[eval] {json.dumps(point)}", file=sys.stderr, flush=True)
 
 
+def _load_stage(cfg, stage: int, out: Path) -> tuple[PPO, VecNormalize]:
+    """The saved model of a stage and the observation normaliser it was trained behind."""
+    norm = VecNormalize.load(str(out / f"stage{stage}_vecnormalize.pkl"), make_vec_env(cfg, stage, 1, 0))
+    return PPO.load(str(out / f"stage{stage}_model.zip"), device="cpu"), norm
+
+
 def _finished_stage(cfg, stage: int, out: Path):
     """A stage of an earlier run with this very config: (model, norm, rows, evals, wall), else None."""
-    from stable_baselines3 import PPO
-
     done = out / f"stage{stage}_done.json"
     if not done.exists():
         return None
     record = json.loads(done.read_text())
     if record["config"] != to_dict(cfg):
         return None
-    norm = VecNormalize.load(str(out / f"stage{stage}_vecnormalize.pkl"), make_vec_env(cfg, stage, 1, 0))
-    model = PPO.load(str(out / f"stage{stage}_model.zip"), device="cpu")
+    model, norm = _load_stage(cfg, stage, out)
     print(f"[resume] stage {stage} of an earlier run is reused", file=sys.stderr, flush=True)
     return model, norm, record["rows"], record["evals"], record["wall_s"]
 
@@ -85,8 +89,6 @@ def train_stage(cfg, stage: int, out: Path, init_from: Path | None, seed: int):
     venv = make_vec_env(cfg, stage, lc.n_envs, seed)
     if init_from is not None:
         norm = VecNormalize.load(str(init_from.with_name(f"stage{stage - 1}_vecnormalize.pkl")), venv)
-        from stable_baselines3 import PPO
-
         model = PPO.load(str(init_from), env=norm, device="cpu")
     else:
         norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
@@ -152,13 +154,8 @@ def publish(result: dict, out: Path, report: Path, profile: str) -> str:
 
 def replot(cfg, out: Path, figures: Path, report: Path) -> None:
     """Figures from a finished run's models, curve and JSON (no training)."""
-    from stable_baselines3 import PPO
-
     result = json.loads((out / "learnability.json").read_text())
-    loaded = []
-    for stage in (1, 2):
-        norm = VecNormalize.load(str(out / f"stage{stage}_vecnormalize.pkl"), make_vec_env(cfg, stage, 1, 0))
-        loaded.append((PPO.load(str(out / f"stage{stage}_model.zip"), device="cpu"), norm))
+    loaded = [_load_stage(cfg, stage, out) for stage in (1, 2)]
     evals = result["stage1"]["evals"] + result["stage2"]["evals"]
     result["figures"] = make_figures(cfg, out, figures, evals, *loaded)
     print(publish(result, out, report, cfg.name))

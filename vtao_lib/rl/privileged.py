@@ -7,7 +7,6 @@ methods: the paper's policies never see the object state (except the Base+Obj ba
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 from stable_baselines3 import PPO
@@ -42,7 +41,7 @@ def make_vec_env(cfg: Config, stage: int, n_envs: int, seed: int, bottles="seen"
     return venv
 
 
-def make_ppo(venv: VecEnv, lc: LearnabilityConfig, seed: int, log_dir: Path | None = None) -> PPO:
+def make_ppo(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> PPO:
     """PPO with the learnability settings of the config."""
     return PPO(
         "MultiInputPolicy",
@@ -57,9 +56,15 @@ def make_ppo(venv: VecEnv, lc: LearnabilityConfig, seed: int, log_dir: Path | No
         policy_kwargs={"net_arch": list(lc.net_arch), "log_std_init": lc.log_std_init},
         seed=seed,
         device="cpu",
-        tensorboard_log=str(log_dir) if log_dir else None,
         verbose=0,
     )
+
+
+def policy_action(model: PPO, norm: VecNormalize, obs: dict[str, np.ndarray]) -> np.ndarray:
+    """The deterministic action [46] of a policy trained behind ``norm`` for one env's observation."""
+    batch = {key: value[None] for key, value in obs.items()}  # [1, ...] per key
+    action, _ = model.predict(norm.normalize_obs(batch), deterministic=True)
+    return np.asarray(action)[0]
 
 
 def evaluate(
@@ -73,9 +78,7 @@ def evaluate(
             obs, _ = env.reset(seed=seed + k)
             done = False
             while not done:
-                batch = {key: value[None] for key, value in obs.items()}
-                action, _ = model.predict(norm.normalize_obs(batch), deterministic=True)
-                obs, _, terminated, truncated, info = env.step(np.asarray(action)[0])
+                obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
                 done = terminated or truncated
             summaries.append(info["episode_summary"])
     finally:
@@ -93,9 +96,7 @@ def rollout_frames(model: PPO, norm: VecNormalize, cfg: Config, stage: int, n_fr
     try:
         obs, _ = env.reset(seed=seed)
         for t in range(env.episode_length):
-            batch = {key: value[None] for key, value in obs.items()}
-            action, _ = model.predict(norm.normalize_obs(batch), deterministic=True)
-            obs, _, terminated, truncated, info = env.step(np.asarray(action)[0])
+            obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
             if t in keep or terminated or truncated:
                 frames.append(env.render())
                 captions.append(f"t={t + 1} cap {info['cap_angle']:.2f} rad")

@@ -77,7 +77,6 @@ class BimanualBottleCapEnv(gym.Env):
         self.control_dt = 1.0 / self.cfg.physics.control_hz
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
         self.observation_space = spaces.Dict({k: _obs_space(k, self.image_size) for k in self.obs_keys})
-        self._bottle_size = np.zeros(3)
 
     # ----- gymnasium API --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -88,7 +87,6 @@ class BimanualBottleCapEnv(gym.Env):
             raise ValueError(f"options['bottle']: expected one of {self.bottle_ids}, got {index}")
         self.scene.load_bottle(index)
         self.scene.reset(self.np_random)
-        self._bottle_size = np.asarray(self.scene.bottle.size, dtype=np.float64)
         self.t = 0
         self.episode = HonestyTracker()
         q_right, _ = self.scene.right.joint_state()
@@ -224,7 +222,7 @@ class BimanualBottleCapEnv(gym.Env):
         pos, orn = self.scene.bottle_pose()
         cam_rot = self.camera.rotation()
         rotvec = Rotation.from_matrix(cam_rot.T @ Rotation.from_quat(orn).as_matrix()).as_rotvec()
-        return np.concatenate([self.camera.world_to_camera(pos), rotvec, self._bottle_size]).astype(
+        return np.concatenate([self.camera.world_to_camera(pos), rotvec, self.scene.bottle.size]).astype(
             np.float32
         )
 
