@@ -4,23 +4,54 @@
 #   snakemake --cores 2 --configfile config/smoke.yaml   # a tiny end-to-end run
 # Inputs (notebooks, config) are read from the workflow's folder; outputs go under the working directory,
 # so `--directory DIR` runs the whole workflow elsewhere.
+import hashlib
+import json
 import sys
 from pathlib import Path
 
 import yaml
 
-from vtao_lib.config import ConfigError, config_from_dict, to_dict
+from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, to_dict
+from vtao_lib.experiments import get_variant, pretrain_source
 
 configfile: f"{workflow.basedir}/config/default.yaml"
 
 BASE = Path(workflow.basedir)
-PAPERMILL = f"{sys.executable} -m papermill --kernel python3"
+PYTHON = sys.executable
+PAPERMILL = f"{PYTHON} -m papermill --kernel python3"
 try:
-    CFG = config_from_dict(config)
+    CFG = config_from_dict(coerce_strings(config))
 except ConfigError as err:
     raise WorkflowError(f"invalid configuration: {err}")
 PROFILE = CFG.name
 RESOLVED = f"artifacts/config/{PROFILE}.yaml"
+ART = f"artifacts/{PROFILE}"  # large outputs of one profile: raw capture, dataset, checkpoints
+SHARDS = list(range(CFG.dataset.capture.shards))
+DATASET = f"{ART}/dataset/vtao.h5"
+# Encoders the configured methods need, each pre-trained once (v1 and v3 use VTA's and VT's).
+PRETRAINED = list(dict.fromkeys(pretrain_source(v) for v in CFG.variants if get_variant(v).pretrained))
+
+
+def pretrain_figures(name):
+    """The inspection figures of one pre-trained variant (only the modalities it reconstructs)."""
+    v = get_variant(name)
+    kinds = ["losses"] + [
+        kind
+        for kind, used in (
+            ("image", v.vision),
+            ("tactile", bool(v.tactile_hands)),
+            ("actions", bool(v.action_hands)),
+            ("object", v.object),
+        )
+        if used
+    ]
+    return [f"results/figures/pretrain_{name}_{kind}.png" for kind in kinds]
+
+
+DATASET_FIGURES = [
+    f"results/figures/dataset_{name}.png"
+    for name in ("frames", "retargeting", "tactile_rates", "object_state", "lengths")
+]
 
 
 def write_resolved_config():
@@ -38,18 +69,34 @@ def write_resolved_config():
 write_resolved_config()
 
 
+def fingerprint(*sections):
+    """A short hash of the named config sections ("dataset.capture", "seed", ...). Rules take the resolved
+    config as a param, not an input, with the fingerprint of what they read beside it: Snakemake reruns a
+    job when its params change, so a change to one stage's settings reruns that stage and those after it,
+    not the stages before."""
+    data = to_dict(CFG)
+    picked = {}
+    for section in sections:
+        node = data
+        for key in section.split("."):
+            node = node[key]
+        picked[section] = node
+    return hashlib.sha1(json.dumps(picked, sort_keys=True).encode()).hexdigest()[:12]
+
+
 rule all:
     input:
         "results/figures/bottles.png",
         "results/figures/scene.png",
         f"results/notebooks/00_task_{PROFILE}.ipynb",
+        f"results/notebooks/01_dataset_{PROFILE}.ipynb",
+        expand(f"results/notebooks/02_pretrain_{{variant}}_{PROFILE}.ipynb", variant=PRETRAINED),
 
 
 rule task:
     """The bottle set, the ego-centric scene with tactile readouts, rewards along a scripted motion."""
     input:
         nb=BASE / "notebooks/00_task.ipynb",
-        config=RESOLVED,
     output:
         nb=f"results/notebooks/00_task_{PROFILE}.ipynb",
         bottles="results/figures/bottles.png",
@@ -58,6 +105,8 @@ rule task:
         rewards="results/figures/task_rewards.png",
     params:
         papermill=PAPERMILL,
+        config=RESOLVED,
+        settings=fingerprint("env", "bottles", "task_figures"),
         image_size=CFG.env.image_size,
     log:
         f"logs/task_{PROFILE}.log",
@@ -68,5 +117,160 @@ rule task:
         mem_mb=2000,
         runtime=20,
     shell:
-        "{params.papermill} {input.nb} {output.nb} -p config_path {input.config} -p image_size {params.image_size}"
+        "{params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p image_size {params.image_size}"
         " -p figures_dir results/figures > {log} 2>&1"
+
+
+rule capture:
+    """One shard of the synthetic human capture (raw streams per trajectory); resumes per trajectory."""
+    output:
+        manifest=f"{ART}/raw/shard_{{shard}}.json",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "dataset.capture"),
+        raw_root=f"{ART}/raw",
+    log:
+        f"logs/capture_{PROFILE}_{{shard}}.log",
+    benchmark:
+        f"benchmarks/runs/capture_{PROFILE}_{{shard}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=120,
+    shell:
+        "{params.python} -m vtao_lib.data.pipeline capture --config {params.config} --shard {wildcards.shard}"
+        " --raw-root {params.raw_root} --manifest {output.manifest} > {log} 2>&1"
+
+
+rule process:
+    """The paper's processing of one shard: sync, calibration, crop/resize, binarise, retarget."""
+    input:
+        manifest=f"{ART}/raw/shard_{{shard}}.json",
+    output:
+        shard=f"{ART}/dataset/shards/shard_{{shard}}.h5",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("dataset.processing"),
+    log:
+        f"logs/process_{PROFILE}_{{shard}}.log",
+    benchmark:
+        f"benchmarks/runs/process_{PROFILE}_{{shard}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=120,
+    shell:
+        "{params.python} -m vtao_lib.data.pipeline process --config {params.config}"
+        " --manifest {input.manifest} --out {output.shard} > {log} 2>&1"
+
+
+rule dataset:
+    """All shards into one HDF5 file with a trajectory-level train/validation split."""
+    input:
+        shards=expand(f"{ART}/dataset/shards/shard_{{shard}}.h5", shard=SHARDS),
+    output:
+        DATASET,
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "dataset.processing.validation_fraction"),
+    log:
+        f"logs/dataset_{PROFILE}.log",
+    benchmark:
+        f"benchmarks/runs/dataset_{PROFILE}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    shell:
+        "{params.python} -m vtao_lib.data.pipeline merge --config {params.config} --out {output}"
+        " {input.shards} > {log} 2>&1"
+
+
+rule dataset_report:
+    """Frames with tactile overlays, retargeted robot hands, activation rates, O, lengths, replays."""
+    input:
+        nb=BASE / "notebooks/01_dataset.ipynb",
+        dataset=DATASET,
+        manifests=expand(f"{ART}/raw/shard_{{shard}}.json", shard=SHARDS),
+    output:
+        nb=f"results/notebooks/01_dataset_{PROFILE}.ipynb",
+        figures=DATASET_FIGURES,
+    params:
+        papermill=PAPERMILL,
+        config=RESOLVED,
+        settings=fingerprint("seed", "dataset", "env", "bottles"),
+        raw_root=f"{ART}/raw",
+    log:
+        f"logs/dataset_report_{PROFILE}.log",
+    benchmark:
+        f"benchmarks/runs/dataset_report_{PROFILE}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    shell:
+        "{params.papermill} {input.nb} {output.nb} -p config_path {params.config}"
+        " -p dataset_path {input.dataset} -p raw_root {params.raw_root} -p figures_dir results/figures"
+        " > {log} 2>&1"
+
+
+rule pretrain:
+    """Masked VTAO pre-training of one variant; resumes from its last epoch's checkpoint."""
+    input:
+        dataset=DATASET,
+    output:
+        encoder=f"{ART}/pretrain/{{variant}}/encoder.pt",
+        metadata=f"{ART}/pretrain/{{variant}}/metadata.json",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "device", "pretrain", "dataset.processing.image_size"),
+        out=lambda wc: f"{ART}/pretrain/{wc.variant}",
+    wildcard_constraints:
+        variant="|".join(PRETRAINED),
+    log:
+        f"logs/pretrain_{PROFILE}_{{variant}}.log",
+    benchmark:
+        f"benchmarks/runs/pretrain_{PROFILE}_{{variant}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=6000,
+        runtime=240,
+    shell:
+        "{params.python} -m vtao_lib.pretrain --config {params.config} --variant {wildcards.variant}"
+        " --dataset {input.dataset} --out {params.out} > {log} 2>&1"
+
+
+for _variant in PRETRAINED:
+
+    rule:
+        name:
+            f"pretrain_report_{_variant}"
+        input:
+            nb=BASE / "notebooks/02_pretrain.ipynb",
+            dataset=DATASET,
+            metadata=f"{ART}/pretrain/{_variant}/metadata.json",
+        output:
+            nb=f"results/notebooks/02_pretrain_{_variant}_{PROFILE}.ipynb",
+            figures=pretrain_figures(_variant),
+        params:
+            papermill=PAPERMILL,
+            config=RESOLVED,
+            settings=fingerprint("seed", "pretrain", "dataset.processing"),
+            variant=_variant,
+            run_dir=f"{ART}/pretrain/{_variant}",
+        log:
+            f"logs/pretrain_report_{PROFILE}_{_variant}.log",
+        benchmark:
+            f"benchmarks/runs/pretrain_report_{PROFILE}_{_variant}.tsv"
+        threads: 1
+        resources:
+            mem_mb=4000,
+            runtime=20,
+        shell:
+            "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
+            " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
+            " -p figures_dir results/figures > {log} 2>&1"

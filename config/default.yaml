@@ -81,3 +81,82 @@ learnability:
 task_figures:
   image_sizes: [224, 96]
   scripted_steps: 100
+
+dataset:
+  capture:
+    trajectories: 80           # the paper captured 216 (paper.yaml); about 23k frames, 5 min on 2 cores
+    shards: 4                  # parallel capture/processing jobs
+    bottle_seed: 7             # a bottle set of its own, not the RL bottles
+    bottle_count: 26
+    min_duration: 6.0          # s
+    max_duration: 17.0         # s
+    mean_duration: 9.5         # s; the paper's 61,684 frames / 216 trajectories / 30 Hz
+    rgb_hz: 30.0
+    tactile_hz: 200.0
+    mocap_hz: 1000.0
+    raw_width: 128             # px; cropped to the centre square, resized to processing.image_size
+    raw_height: 96
+    render_hands: human        # "robot" draws the retargeted robot hands instead (the visual gap)
+    timestamp_jitter: 0.001    # s
+    head_sway: 0.01            # m
+    calibration_views: 6
+    marker_noise: 0.0003       # m
+    detection_noise: 0.001     # m
+  processing:
+    image_size: 96             # = env.image_size
+    crop_fraction: 1.0
+    tactile_threshold_volts: 0.4
+    retarget_vector_scale: 1.065  # robot / human wrist-to-middle-tip length of the default human hand
+    retarget_smoothness: 0.004
+    retarget_max_iterations: 50
+    validation_fraction: 0.125
+
+pretrain:
+  model:                       # CPU size: 1,000 RL frames/s at batch 64 (README "Pre-training scale")
+    patch_size: 16             # 96 px -> 36 patches (224 px -> 196)
+    embed_dim: 64
+    depth: 4
+    num_heads: 4
+    decoder_dim: 64
+    decoder_depth: 2
+    decoder_heads: 4
+    mlp_ratio: 4.0
+  masking:                     # the paper's ratios; r_o is not given: all 9 O mask tokens reach the encoder
+    r_v: 0.75
+    r_c: 0.5
+    r_a: 0.5
+    r_o: 0.0
+  loss:
+    w_img: 1.0
+    w_tac: 2.0
+    w_bot: 5.0
+    w_act: 2.0
+  learning_rate: 0.0002        # 10x the paper's 2e-5: far fewer updates at this scale
+  weight_decay: 0.05
+  batch_size: 32
+  epochs: 8
+  frames_per_epoch: 4000       # 32k frames per run: all 13 runs in about 20 min on 2 cores
+  threads: 1                   # two runs share the 2 cores
+
+rl:                            # sized to the workflow's 2-hour budget (README "RL scale"); paper.yaml: N1 1000, N2 3500
+  stage1_iterations: 30        # x 256 steps = 7,680 env steps
+  stage2_iterations: 30
+  n_envs: 2                    # subprocess workers
+  n_steps: 128                 # per env and iteration: 256 env steps per iteration
+  batch_size: 128
+  n_epochs: 5
+  learning_rate: 0.0003
+  gamma: 0.96                  # M2VTP's bottle-cap PPO
+  gae_lambda: 0.95
+  clip_range: 0.2
+  net_arch: [256, 128, 64]     # M2VTP's policy MLP
+  log_std_init: -0.5
+  proprio_dim: 64
+  success_window: 10           # training success: the last 10 episodes across all envs (paper)
+  checkpoint_every: 10
+  threads: 1
+
+# Methods the workflow trains and evaluates; rerun one ablation with e.g.
+#   snakemake --cores 2 --config variants='[VTAO,v5]' seeds='[0]'
+variants: [V, T, A, VT, VTA, VTO, VTAO, VTA-Scr, Base, Base+Obj, v1, v2, v3, v4, v5, v6, v7, v8]
+seeds: [0]

@@ -23,3 +23,53 @@ bottles:
   unseen: [10, 11, 12, 13, 14]
 task_figures:
   image_sizes: [224, 96]
+dataset:                       # [Method A, VTAO dataset]
+  capture:
+    trajectories: 216          # 216 trajectories
+    shards: 24
+    bottle_count: 26           # 26 bottles
+    min_duration: 6.0          # 6-17 s each
+    max_duration: 17.0
+    mean_duration: 9.52        # 61,684 frames / 216 trajectories / 30 Hz
+    rgb_hz: 30.0               # visual 30 Hz, tactile 200 Hz, mocap 1 kHz
+    tactile_hz: 200.0
+    mocap_hz: 1000.0
+    raw_width: 320
+    raw_height: 240
+  processing:
+    image_size: 224            # cropped to 224 x 224
+    tactile_threshold_volts: 0.4  # lambda = 0.4 V
+pretrain:                      # [Method B; Experiments A, implementation details]
+  model:
+    patch_size: 16             # 196 patches at 224 px
+    embed_dim: 384             # not given by the paper: M2VTP's ViT-S (384-d, depth 12, 6 heads)
+    depth: 12
+    num_heads: 6
+    decoder_dim: 192
+    decoder_depth: 6
+    decoder_heads: 6
+  masking:
+    r_v: 0.75                  # r_v, r_c, r_a = 0.75, 0.5, 0.5
+    r_c: 0.5
+    r_a: 0.5
+  loss:
+    w_img: 1.0                 # W_img, W_tac, W_bot, W_act = 1, 2, 5, 2
+    w_tac: 2.0
+    w_bot: 5.0
+    w_act: 2.0
+  learning_rate: 0.00002       # AdamW, lr 2e-5
+  batch_size: 8                # minibatch 8
+  epochs: 300                  # 300 epochs
+  frames_per_epoch: 0
+  threads: 0
+rl:                            # [Experiments A, implementation details]
+  stage1_iterations: 1000      # stage 1: 1000 PPO iterations
+  stage2_iterations: 3500      # stage 2: 3500 iterations from the stage-1 weights
+  n_envs: 80                   # not given by the paper: M2VTP's 80 envs, 32 steps, 10 epochs
+  n_steps: 32
+  batch_size: 640
+  n_epochs: 10
+  proprio_dim: 128             # M2VTP: proprio linear to 128
+  checkpoint_every: 100
+  threads: 0
+seeds: [0, 1, 2]               # mean +- std over seeds, as "63±4"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -10,24 +11,47 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
+ALL_ENCODERS = 13  # V, T, A, VT, VTA, VTO, VTAO, v2, v4, v5, v6, v7, v8 (v1 and v3 reuse VTA and VT)
 
 
 def _snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True, timeout=600)
+    return subprocess.run([*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True, timeout=900)
 
 
-@pytest.mark.parametrize("profile", ["default", "paper", "smoke"])
-def test_dry_run_lists_the_task_job(tmp_path, profile):
+def _job_counts(output: str) -> dict[str, int]:
+    """The "Job stats" table of a dry run: rule -> number of jobs."""
+    table = output.split("Job stats:")[1].split("total")[0]
+    return {rule: int(n) for rule, n in re.findall(r"^(\w[\w+-]*)\s+(\d+)$", table, flags=re.M)}
+
+
+@pytest.mark.parametrize(
+    ("profile", "shards", "encoders"),
+    [("default", 4, ALL_ENCODERS), ("paper", 24, ALL_ENCODERS), ("smoke", 2, 1)],
+)
+def test_dry_run_lists_the_jobs_of_each_stage(tmp_path, profile, shards, encoders):
     run = _snakemake("-n", "--cores", "1", "--configfile", str(ROOT / f"config/{profile}.yaml"), cwd=tmp_path)
     assert run.returncode == 0, run.stderr
-    assert "task" in run.stdout + run.stderr
-    assert f"results/notebooks/00_task_{profile}.ipynb" in run.stdout + run.stderr
+    jobs = _job_counts(run.stdout + run.stderr)
+    assert jobs["task"] == 1 and jobs["dataset"] == 1 and jobs["dataset_report"] == 1
+    assert jobs["capture"] == shards and jobs["process"] == shards
+    assert jobs["pretrain"] == encoders
+    assert sum(n for rule, n in jobs.items() if rule.startswith("pretrain_report_")) == encoders
+
+
+def test_one_ablation_is_rerun_through_the_config(tmp_path):
+    run = _snakemake("-n", "--cores", "1", "--config", "variants=[VTAO,v5]", "seeds=[0]", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    jobs = _job_counts(run.stdout + run.stderr)
+    assert jobs["pretrain"] == 2 and {"pretrain_report_VTAO", "pretrain_report_v5"} <= set(jobs)
 
 
 def test_bad_config_fails_with_the_key_name(tmp_path):
     run = _snakemake("-n", "--cores", "1", "--config", "seed=-3", cwd=tmp_path)
     assert run.returncode != 0
     assert "'seed'" in run.stdout + run.stderr
+    run = _snakemake("-n", "--cores", "1", "--config", "variants=[VTAO,v9]", cwd=tmp_path)
+    assert run.returncode != 0
+    assert "'variants'" in run.stdout + run.stderr and "'v9'" in run.stdout + run.stderr
 
 
 def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
@@ -38,8 +62,20 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
         "results/figures/bottles.png",
         "results/figures/scene.png",
         "results/notebooks/00_task_smoke.ipynb",
+        "results/notebooks/01_dataset_smoke.ipynb",
+        "results/figures/dataset_frames.png",
+        "artifacts/smoke/dataset/vtao.h5",
+        "artifacts/smoke/pretrain/VTAO/encoder.pt",
+        "results/figures/pretrain_VTAO_image.png",
+        "results/notebooks/02_pretrain_VTAO_smoke.ipynb",
     ):
         assert (tmp_path / name).stat().st_size > 1000, name
     again = _snakemake("--cores", "2", "--configfile", smoke, cwd=tmp_path)
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" in again.stdout + again.stderr
+    # A pre-training setting reruns pre-training and what follows it, not the capture.
+    changed = _snakemake(
+        "-n", "--cores", "2", "--configfile", smoke, "--config", "pretrain={epochs: 3}", cwd=tmp_path
+    )
+    jobs = _job_counts(changed.stdout + changed.stderr)
+    assert jobs.get("pretrain") == 1 and "capture" not in jobs and "process" not in jobs

@@ -149,6 +149,122 @@ class TaskFiguresConfig:
 
 
 @dataclass(frozen=True)
+class CaptureConfig:
+    """The synthetic human capture that stands in for the paper's HoloLens 2, gloves and mocap."""
+
+    trajectories: int = _f(lo=1, doc="human demonstrations captured")
+    shards: int = _f(lo=1, doc="capture/processing jobs the trajectories are split into")
+    bottle_seed: int = _f(lo=0, doc="seed of the human-capture bottle set (not the RL set)")
+    bottle_count: int = _f(lo=1, hi=1000, doc="bottles of the human-capture set")
+    min_duration: float = _f(lo=4.0, hi=120.0, doc="shortest demonstration (reach, a turn, retreat), s")
+    max_duration: float = _f(lo=4.0, hi=120.0, doc="longest demonstration, s")
+    mean_duration: float = _f(lo=4.0, hi=120.0, doc="mean demonstration (Beta(2, b) between min and max), s")
+    rgb_hz: float = _f(lo=1.0, hi=240.0, doc="ego-centric camera frame rate, Hz")
+    tactile_hz: float = _f(lo=1.0, hi=2000.0, doc="glove tactile sample rate, Hz")
+    mocap_hz: float = _f(lo=1.0, hi=5000.0, doc="motion-capture sample rate, Hz")
+    raw_width: int = _f(lo=16, hi=4096, doc="raw camera image width, px")
+    raw_height: int = _f(lo=16, hi=4096, doc="raw camera image height, px")
+    render_hands: str = _f(choices=("human", "robot"), doc="hands drawn in the ego view")
+    timestamp_jitter: float = _f(lo=0.0, hi=0.05, doc="std of the PC receive-time jitter, s")
+    head_sway: float = _f(lo=0.0, hi=0.1, doc="amplitude of the head camera's motion, m")
+    calibration_views: int = _f(lo=1, hi=100, doc="headset poses of the calibration record")
+    marker_noise: float = _f(lo=0.0, hi=0.01, doc="std of mocap marker positions, m")
+    detection_noise: float = _f(lo=0.0, hi=0.02, doc="std of board markers detected by the camera, m")
+
+
+@dataclass(frozen=True)
+class ProcessingConfig:
+    """The paper's processing of a capture: sync, camera frame, crop/resize, binarise, retarget."""
+
+    image_size: int = _f(lo=16, hi=1024, doc="side of the cropped, resized frames, px (= env.image_size)")
+    crop_fraction: float = _f(lo=0.1, hi=1.0, doc="side of the centre square crop / raw image height")
+    tactile_threshold_volts: float = _f(lo=0.0, hi=5.0, doc="a glove sensor reads 1 above this, V")
+    retarget_vector_scale: float = _f(lo=0.5, hi=2.0, doc="robot vectors target this x the human ones")
+    retarget_smoothness: float = _f(lo=0.0, doc="weight of |q - q_prev|^2 in the retargeting objective")
+    retarget_max_iterations: int = _f(lo=1, hi=10000, doc="optimiser iterations per frame and hand")
+    validation_fraction: float = _f(lo=0.0, hi=0.9, doc="share of trajectories held out for validation")
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """The VTAO dataset (paper, Method A): capture, then processing into one HDF5 file."""
+
+    capture: CaptureConfig
+    processing: ProcessingConfig
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Sizes of the masked VTAO transformer (paper, Method B); the token layout comes from the data."""
+
+    patch_size: int = _f(lo=2, hi=64, doc="side of an image patch, px (16: 196 patches at 224 px)")
+    embed_dim: int = _f(lo=8, hi=4096, doc="encoder token width d")
+    depth: int = _f(lo=1, hi=48, doc="encoder Transformer blocks")
+    num_heads: int = _f(lo=1, hi=64, doc="encoder attention heads")
+    decoder_dim: int = _f(lo=8, hi=4096, doc="decoder token width")
+    decoder_depth: int = _f(lo=1, hi=48, doc="decoder Transformer blocks")
+    decoder_heads: int = _f(lo=1, hi=64, doc="decoder attention heads")
+    mlp_ratio: float = _f(lo=1.0, hi=8.0, doc="hidden width of the Transformer MLPs / token width")
+
+
+@dataclass(frozen=True)
+class MaskingConfig:
+    """Per-modality MAE-style mask ratios (paper, Method B): the share of each modality's tokens hidden."""
+
+    r_v: float = _f(lo=0.0, hi=0.99, doc="image patches masked")
+    r_c: float = _f(lo=0.0, hi=0.99, doc="tactile tokens masked")
+    r_a: float = _f(lo=0.0, hi=0.99, doc="action (joint) tokens masked")
+    r_o: float = _f(lo=0.0, hi=0.99, doc="object mask tokens dropped (not given by the paper)")
+
+
+@dataclass(frozen=True)
+class LossConfig:
+    """Loss weights (paper, Method B, loss design); each variant's horizon p is in experiments.py."""
+
+    w_img: float = _f(lo=0.0, doc="weight of L(V, V^)")
+    w_tac: float = _f(lo=0.0, doc="weight of L(T, T^)")
+    w_bot: float = _f(lo=0.0, doc="weight of L(O, O^)")
+    w_act: float = _f(lo=0.0, doc="weight of L([A, A+1..A+p], [A^, A^+1..A^+p])")
+
+
+@dataclass(frozen=True)
+class PretrainConfig:
+    """Pre-training of every variant of Table 1 and Table 2 (vtao_lib.pretrain)."""
+
+    model: ModelConfig
+    masking: MaskingConfig
+    loss: LossConfig
+    learning_rate: float = _f(lo=0.0, hi=1.0, doc="AdamW learning rate")
+    weight_decay: float = _f(lo=0.0, hi=1.0, doc="AdamW weight decay")
+    batch_size: int = _f(lo=1, hi=65536, doc="frames per minibatch")
+    epochs: int = _f(lo=1, hi=100000, doc="passes over the training frames")
+    frames_per_epoch: int = _f(lo=0, doc="training frames drawn per epoch (0: all)")
+    threads: int = _f(lo=0, hi=256, doc="torch CPU threads of one run (0: torch's default)")
+
+
+@dataclass(frozen=True)
+class RLConfig:
+    """Curriculum PPO with a frozen encoder (paper, Method C): stage 1 bottle fixed, stage 2 bottle free."""
+
+    stage1_iterations: int = _f(lo=1, doc="PPO iterations of stage 1 (bottle fixed); the paper's N1")
+    stage2_iterations: int = _f(lo=0, doc="PPO iterations of stage 2 (bottle free); the paper's N2")
+    n_envs: int = _f(lo=1, hi=4096, doc="environments (subprocess workers when more than one)")
+    n_steps: int = _f(lo=8, doc="rollout length per env of one PPO iteration")
+    batch_size: int = _f(lo=8, doc="PPO minibatch size")
+    n_epochs: int = _f(lo=1, doc="PPO epochs per iteration")
+    learning_rate: float = _f(lo=0.0, hi=1.0, doc="Adam learning rate")
+    gamma: float = _f(lo=0.0, hi=1.0, doc="discount")
+    gae_lambda: float = _f(lo=0.0, hi=1.0, doc="GAE lambda")
+    clip_range: float = _f(lo=0.0, hi=1.0, doc="PPO clip")
+    net_arch: list = _f(doc="policy and value MLP widths after the features")
+    log_std_init: float = _f(doc="initial log std of the Gaussian policy")
+    proprio_dim: int = _f(lo=1, hi=4096, doc="width of the linear layer on the proprioception")
+    success_window: int = _f(lo=1, doc="training success: moving average over this many last episodes")
+    checkpoint_every: int = _f(lo=1, doc="iterations between checkpoints (and at each stage's end)")
+    threads: int = _f(lo=0, hi=256, doc="torch threads of the PPO process (0: torch's default)")
+
+
+@dataclass(frozen=True)
 class Config:
     """One scale of the whole compendium."""
 
@@ -159,6 +275,11 @@ class Config:
     bottles: BottlesConfig
     learnability: LearnabilityConfig
     task_figures: TaskFiguresConfig
+    dataset: DatasetConfig
+    pretrain: PretrainConfig
+    rl: RLConfig
+    variants: list = _f(doc="methods the workflow trains and evaluates (names of experiments.VARIANTS)")
+    seeds: list = _f(doc="RL seeds of every method")
 
 
 _PY_TO_JSON = {int: "integer", float: "number", bool: "boolean", str: "string", list: "array"}
@@ -233,6 +354,25 @@ def _read_profile(path: Path) -> dict:
     return data
 
 
+def coerce_strings(data: Any) -> Any:
+    """Scalars given as strings read as YAML ("3" -> 3, "0.5" -> 0.5, "True" -> True, "VTAO" stays).
+
+    Snakemake's ``--config key=value`` parses nested values (``seeds='[0, 1]'``, ``pretrain={epochs: 3}``)
+    with YAML's BaseLoader, which leaves every scalar a string.
+    """
+    if isinstance(data, dict):
+        return {key: coerce_strings(value) for key, value in data.items()}
+    if isinstance(data, list):
+        return [coerce_strings(value) for value in data]
+    if isinstance(data, str):
+        try:
+            value = yaml.safe_load(data)
+        except yaml.YAMLError:
+            return data
+        return value if isinstance(value, (int, float, bool)) else data
+    return data
+
+
 def config_from_dict(data: dict) -> Config:
     """Validate a plain mapping (e.g. Snakemake's merged ``config``) into a :class:`Config`."""
     data = {k: v for k, v in data.items() if k != "inherit"}
@@ -261,6 +401,34 @@ def _check_consistency(cfg: Config) -> None:
         )
     if set(cfg.bottles.seen) & set(cfg.bottles.unseen):
         raise ConfigError("config key 'bottles.unseen': expected no id shared with bottles.seen")
+    from vtao_lib.experiments import VARIANTS  # experiments imports nothing from here
+
+    unknown = [v for v in cfg.variants if v not in VARIANTS]
+    if unknown:
+        raise ConfigError(f"config key 'variants': {unknown[0]!r} is not one of {list(VARIANTS)}")
+    if not cfg.seeds or any(isinstance(x, bool) or not isinstance(x, int) or x < 0 for x in cfg.seeds):
+        raise ConfigError(f"config key 'seeds': expected a non-empty list of integers >= 0, got {cfg.seeds}")
+    cap, proc = cfg.dataset.capture, cfg.dataset.processing
+    if cap.min_duration > cap.max_duration:
+        raise ConfigError(
+            f"config key 'dataset.capture.min_duration': expected at most max_duration "
+            f"({cap.max_duration}), got {cap.min_duration}"
+        )
+    if not cap.min_duration <= cap.mean_duration <= cap.max_duration:
+        raise ConfigError(
+            f"config key 'dataset.capture.mean_duration': expected a value in [min_duration, max_duration] "
+            f"= [{cap.min_duration}, {cap.max_duration}], got {cap.mean_duration}"
+        )
+    if proc.image_size != cfg.env.image_size:
+        raise ConfigError(
+            f"config key 'dataset.processing.image_size': expected env.image_size ({cfg.env.image_size}), "
+            f"the size the pre-trained encoder sees in RL, got {proc.image_size}"
+        )
+    if proc.crop_fraction * cap.raw_height > cap.raw_width:
+        raise ConfigError(
+            f"config key 'dataset.processing.crop_fraction': the crop ({proc.crop_fraction} x "
+            f"{cap.raw_height} px) is wider than the raw image ({cap.raw_width} px)"
+        )
 
 
 def to_dict(cfg: Any) -> dict:
@@ -299,7 +467,7 @@ def json_schema() -> dict:
     return schema
 
 
-DEFINITION_SECTIONS = ("env.reward", "env.honesty")
+DEFINITION_SECTIONS = ("env.reward", "env.honesty", "pretrain.masking", "pretrain.loss")
 """Sections that define the task; every profile must agree on them."""
 
 if __name__ == "__main__":

@@ -1,0 +1,173 @@
+"""Pre-training runs: checkpoints, resuming, clear refusals, the frozen encoder and the notebook's figures.
+
+The loss falling when overfitting 16 frames is tested on the model itself in tests/test_models.py.
+"""
+
+import dataclasses
+import shutil
+
+import h5py
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from vtao_lib import pretrain_figures as pf
+from vtao_lib.config import load_config
+from vtao_lib.data.store import merge_shards, write_shard
+from vtao_lib.models import build_model
+from vtao_lib.pretrain import (
+    CHECKPOINT,
+    ENCODER,
+    LOSSES,
+    METADATA,
+    TERMS,
+    load_encoder,
+    pretrain,
+    pretrain_config,
+)
+
+torch.set_num_threads(1)
+SIZE = 32  # px; patch 16: 4 patches
+LENGTHS = {0: 12, 1: 10, 2: 8, 3: 9}  # trajectory -> frames
+ATTRS = {"config": "dataset: {}", "commit": "test", "created_by": "test", "frame_rate": 30.0}
+LOSS_COLUMNS = ["epoch", "split", "total", *TERMS]
+
+
+def tiny_config(epochs: int = 2, image_size: int = SIZE):
+    """The smoke profile's tiny model on 32 px images, 16 frames of batch 8 per epoch, on the CPU."""
+    cfg = load_config("config/smoke.yaml")
+    pretrain_cfg = dataclasses.replace(cfg.pretrain, epochs=epochs, frames_per_epoch=16, batch_size=8)
+    processing = dataclasses.replace(cfg.dataset.processing, image_size=image_size)
+    return dataclasses.replace(
+        cfg,
+        device="cpu",
+        pretrain=pretrain_cfg,
+        dataset=dataclasses.replace(cfg.dataset, processing=processing),
+    )
+
+
+def synthetic_demo(trajectory: int, length: int, rng: np.random.Generator) -> dict:
+    t = np.arange(length)[:, None] / 10.0  # [N, 1]
+    state = np.concatenate([[0.0, 0.1, 0.4], [0.1, -0.2, 0.3], [0.06, 0.15, 0.06]]).astype(np.float32)
+    return {
+        "trajectory": trajectory,
+        "bottle_id": trajectory % 2,
+        "rgb": rng.integers(0, 256, (length, SIZE, SIZE, 3), dtype=np.uint8),
+        "tactile": (rng.random((length, 40)) > 0.7).astype(np.uint8),
+        "joint_pos": (0.3 * np.sin(t + np.arange(48) / 7.0)).astype(np.float32),
+        "object_state": (state + 0.01 * np.sin(t + trajectory + np.arange(9))).astype(np.float32),
+        "timestamps": np.arange(length) / 30.0,
+    }
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    """4 trajectories of 32 px frames, 2 held out."""
+    directory, rng = tmp_path_factory.mktemp("data"), np.random.default_rng(0)
+    shards = [
+        write_shard(
+            directory / f"shard_{i}.h5", [synthetic_demo(t, LENGTHS[t], rng) for t in (i, i + 2)], ATTRS
+        )
+        for i in range(2)
+    ]
+    return merge_shards(shards, directory / "vtao.h5", 0.5, 0, ATTRS)
+
+
+@pytest.fixture(scope="module")
+def straight(dataset, tmp_path_factory):
+    """A VTAO run of 2 epochs without interruption."""
+    out = tmp_path_factory.mktemp("straight")
+    pretrain(tiny_config(epochs=2), "VTAO", dataset, out, log=lambda _: None)
+    return out
+
+
+def test_resume_ends_where_an_uninterrupted_run_does(dataset, straight, tmp_path):
+    logs = []
+    pretrain(tiny_config(epochs=1), "VTAO", dataset, tmp_path, log=logs.append)
+    assert (tmp_path / METADATA).exists()
+    pretrain(tiny_config(epochs=2), "VTAO", dataset, tmp_path, log=logs.append)  # continues to epoch 2
+    assert any("resuming" in line and "after epoch 1 of 2" in line for line in logs)
+    resumed, uninterrupted = (torch.load(d / CHECKPOINT, weights_only=True) for d in (tmp_path, straight))
+    assert resumed["epoch"] == uninterrupted["epoch"] == 2
+    for name, tensor in uninterrupted["model"].items():
+        assert torch.equal(resumed["model"][name], tensor), name
+    ours, theirs = (pd.read_csv(d / LOSSES) for d in (tmp_path, straight))
+    pd.testing.assert_frame_equal(ours[LOSS_COLUMNS], theirs[LOSS_COLUMNS])  # timings differ
+    pretrain(tiny_config(epochs=2), "VTAO", dataset, tmp_path, log=logs.append)
+    assert "already holds all 2 epochs" in logs[-1]
+
+
+def test_losses_csv_has_a_finite_train_and_valid_row_per_epoch(straight):
+    df = pd.read_csv(straight / LOSSES)
+    assert list(zip(df.epoch, df.split, strict=True)) == [
+        (1, "train"),
+        (1, "valid"),
+        (2, "train"),
+        (2, "valid"),
+    ]
+    assert np.isfinite(df[["total", *TERMS, "seconds", "samples_per_s"]].to_numpy()).all()
+    assert sorted((straight / "tensorboard").iterdir())  # event files
+
+
+def test_encoder_gives_the_trained_model_fusion_features(dataset, straight):
+    checkpoint = torch.load(straight / CHECKPOINT, weights_only=True)
+    trained = build_model("VTAO", pretrain_config(checkpoint["config"]["pretrain"]), SIZE).eval()
+    trained.load_state_dict(checkpoint["model"])
+    encoder = load_encoder(straight, expected_variant="VTAO")
+    assert (encoder.variant, encoder.embed_dim, encoder.image_size) == ("VTAO", 32, SIZE)
+    encoder.train()
+    assert not encoder.training and not any(p.requires_grad for p in encoder.parameters())
+    g = torch.Generator().manual_seed(0)
+    rgb, tactile, joints = torch.rand(5, 3, SIZE, SIZE, generator=g), torch.ones(5, 40), torch.zeros(5, 48)
+    features = encoder.fusion_features(rgb, tactile, joints)
+    assert features.shape == (5, 32)
+    torch.nn.Linear(32, 1)(features).sum().backward()  # a policy can train on the features
+    with torch.no_grad():
+        assert torch.equal(features, trained.fusion_features(rgb, tactile, joints))
+
+
+def test_load_encoder_refuses_another_variant_and_other_files(straight, tmp_path):
+    with pytest.raises(ValueError, match="encoder of variant VTAO, not of VT"):
+        load_encoder(straight / ENCODER, expected_variant="VT")
+    for path in (straight / CHECKPOINT, tmp_path / "notes.txt"):
+        if not path.exists():
+            path.write_text("not a model")
+        with pytest.raises(ValueError, match=f"{path.name} is not a VTAO encoder file"):
+            load_encoder(path)
+
+
+def test_datasets_and_variants_that_cannot_be_pretrained_are_refused(dataset, tmp_path):
+    no_rgb = shutil.copy(dataset, tmp_path / "no_rgb.h5")
+    with h5py.File(no_rgb, "a") as h5:
+        del h5["data/demo_1/rgb"]
+    with pytest.raises(ValueError, match=r"variant VTAO cannot be pre-trained on dataset .*no_rgb.h5.*rgb"):
+        pretrain(tiny_config(), "VTAO", no_rgb, tmp_path / "a")
+    with pytest.raises(ValueError, match=r"variant V .*image_size = 64 px.*images are 32 px"):
+        pretrain(tiny_config(image_size=64), "V", dataset, tmp_path / "b")
+    with pytest.raises(ValueError, match="variant Base has no pre-trained encoder"):
+        pretrain(tiny_config(), "Base", dataset, tmp_path / "c")
+
+
+def test_pretrain_figures_of_each_modality(dataset, straight, tmp_path):
+    model = load_encoder(straight).model
+    assert pf.figure_kinds(model) == ("losses", "image", "tactile", "actions", "object")
+    rec = pf.reconstruct(model, pf.validation_batch(model, dataset, count=2))
+    paths = [
+        pf.loss_curves(straight / LOSSES, tmp_path / "losses.png"),
+        pf.image_figure(model, rec, tmp_path / "image.png"),
+        pf.tactile_figure(model, rec, tmp_path / "tactile.png"),
+        pf.action_figure(model, rec, tmp_path / "actions.png"),
+    ]
+    errors = pf.object_errors(model, dataset)
+    paths.append(pf.object_figure(errors, tmp_path / "object.png"))
+    assert all(path.stat().st_size > 0 for path in paths)
+    table = pf.object_error_table(errors)
+    assert list(table.index) == list(pf.OBJECT_PREDICTORS) and np.isfinite(table.to_numpy()).all()
+
+
+def test_object_state_errors_by_hand():
+    true = np.array([[0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.06, 0.15, 0.06]])
+    predicted = true + [[0.03, 0.04, 0, 0, 0, np.pi / 2, 0, 0.01, 0]]  # 5 cm, 90 deg about z, 1 cm
+    errors = pf.object_state_errors(predicted, true).iloc[0]
+    assert errors.to_dict() == pytest.approx({"position_cm": 5.0, "rotation_deg": 90.0, "size_cm": 1.0})
