@@ -46,6 +46,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/dataset_speed.py --config $(CONFIG) --out results/benchmarks/dataset_speed.json
 	$(BIN)/python benchmarks/retarget_speed.py --out results/benchmarks/retarget_speed.json
 	$(BIN)/python benchmarks/model_speed.py --out results/benchmarks/model_speed.json
+	$(BIN)/python benchmarks/rl_speed.py --config $(CONFIG) --out results/benchmarks/rl_speed.json
 
 learnability: $(STAMP)   # about 50 min on 2 cores at the default scale
 	$(BIN)/python benchmarks/learnability.py --config $(CONFIG) --out artifacts/learnability

@@ -6,6 +6,7 @@
 # so `--directory DIR` runs the whole workflow elsewhere.
 import hashlib
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -46,6 +47,24 @@ def pretrain_figures(name):
         if used
     ]
     return [f"results/figures/pretrain_{name}_{kind}.png" for kind in kinds]
+
+
+# RL runs: one per distinct method (v1 and v3 are VTA and VT, trained once) and seed.
+RL_ALIASES = {v: pretrain_source(v) for v in CFG.variants if get_variant(v).pretrained and pretrain_source(v) != v}
+RL_METHODS = list(dict.fromkeys(RL_ALIASES.get(v, v) for v in CFG.variants))
+SEEDS = [int(s) for s in CFG.seeds]
+RL_DIR = f"{ART}/rl"
+LAST_STAGE = 2 if CFG.rl.stage2_iterations else 1
+METHOD_PATTERN = "|".join(re.escape(m) for m in RL_METHODS)
+
+
+def encoder_of(method):
+    """The encoder a method's policy reads ([] for VTA-Scr, Base and Base+Obj)."""
+    return [f"{ART}/pretrain/{method}/encoder.pt"] if get_variant(method).pretrained else []
+
+
+def encoder_arg(wildcards, input):
+    return f"--encoder {input.encoder}" if input.encoder else ""
 
 
 DATASET_FIGURES = [
@@ -91,6 +110,10 @@ rule all:
         f"results/notebooks/00_task_{PROFILE}.ipynb",
         f"results/notebooks/01_dataset_{PROFILE}.ipynb",
         expand(f"results/notebooks/02_pretrain_{{variant}}_{PROFILE}.ipynb", variant=PRETRAINED),
+        expand(f"results/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb", method=RL_METHODS, seed=SEEDS),
+        "results/tables/main.md",
+        "results/tables/ablation.md",
+        f"results/notebooks/05_report_{PROFILE}.html",
 
 
 rule task:
@@ -274,3 +297,158 @@ for _variant in PRETRAINED:
             "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
             " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
             " -p figures_dir results/figures > {log} 2>&1"
+
+
+rule rl_stage1:
+    """Curriculum stage 1 (bottle fixed, stage-1 rewards) of one method and seed; resumes from checkpoints."""
+    input:
+        encoder=lambda wc: encoder_of(wc.method),
+    output:
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage1/stage1_final.zip",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "rl"),
+        out=lambda wc: f"{RL_DIR}/{wc.method}/{wc.seed}",
+        encoder=encoder_arg,
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/rl_stage1_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"benchmarks/runs/rl_stage1_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: CFG.rl.n_envs
+    resources:
+        mem_mb=4000,
+        runtime=240,
+    shell:
+        "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
+        " --seed {wildcards.seed} --stage 1 --out {params.out:q} {params.encoder} > {log:q} 2>&1"
+
+
+rule rl_stage2:
+    """Curriculum stage 2 (bottle free, stage-2 rewards) from the stage-1 weights."""
+    input:
+        encoder=lambda wc: encoder_of(wc.method),
+        init=f"{RL_DIR}/{{method}}/{{seed}}/stage1/stage1_final.zip",
+    output:
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage2/stage2_final.zip",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "rl"),
+        out=lambda wc: f"{RL_DIR}/{wc.method}/{wc.seed}",
+        encoder=encoder_arg,
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/rl_stage2_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"benchmarks/runs/rl_stage2_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: CFG.rl.n_envs
+    resources:
+        mem_mb=4000,
+        runtime=480,
+    shell:
+        "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
+        " --seed {wildcards.seed} --stage 2 --out {params.out:q} --init {input.init:q} {params.encoder}"
+        " > {log:q} 2>&1"
+
+
+rule rl_report:
+    """Training success, reward terms, honesty and an ego-view rollout strip of one trained method."""
+    input:
+        nb=BASE / "notebooks/03_rl.ipynb",
+        encoder=lambda wc: encoder_of(wc.method),
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip",
+    output:
+        nb=f"results/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb",
+        curves="results/figures/rl_{method}_{seed}_curves.png",
+    params:
+        papermill=PAPERMILL,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "rl"),
+        run_dir=lambda wc: f"{RL_DIR}/{wc.method}/{wc.seed}",
+        encoder=lambda wc, input: input.encoder[0] if input.encoder else "",
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/rl_report_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"benchmarks/runs/rl_report_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    shell:
+        "{params.papermill} {input.nb} {output.nb:q} -p variant {wildcards.method:q} -p seed {wildcards.seed}"
+        " -p config_path {params.config} -p run_dir {params.run_dir:q} -p encoder_path '{params.encoder}'"
+        " -p figures_dir results/figures > {log:q} 2>&1"
+
+
+rule evaluate:
+    """10 (default: 2) deterministic manipulations of every seen and unseen bottle, and the robustness rerun."""
+    input:
+        encoder=lambda wc: encoder_of(wc.method),
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{CFG.evaluation.stage}/stage{CFG.evaluation.stage}_final.zip",
+    output:
+        "results/eval/{method}/{seed}.csv",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "evaluation"),
+        encoder=encoder_arg,
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/evaluate_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"benchmarks/runs/evaluate_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=120,
+    shell:
+        "{params.python} -m vtao_lib.evaluate --config {params.config} --variant {wildcards.method:q}"
+        " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output:q} > {log:q} 2>&1"
+
+
+rule report:
+    """The paper's tables and figures beside its numbers, rendered to HTML."""
+    input:
+        nb=BASE / "notebooks/05_report.ipynb",
+        evals=expand("results/eval/{method}/{seed}.csv", method=RL_METHODS, seed=SEEDS),
+        curves=expand(f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip", method=RL_METHODS, seed=SEEDS),
+        pretrain=[f for v in PRETRAINED for f in pretrain_figures(v)],
+    output:
+        nb=f"results/notebooks/05_report_{PROFILE}.ipynb",
+        html=f"results/notebooks/05_report_{PROFILE}.html",
+        main="results/tables/main.md",
+        ablation="results/tables/ablation.md",
+    params:
+        papermill=PAPERMILL,
+        python=PYTHON,
+        config=RESOLVED,
+        methods=lambda wc: json.dumps(list(CFG.variants)),
+        seeds=json.dumps(SEEDS),
+        aliases=json.dumps(RL_ALIASES),
+        rl_dir=RL_DIR,
+        html_name=f"05_report_{PROFILE}",
+    log:
+        f"logs/report_{PROFILE}.log",
+    benchmark:
+        f"benchmarks/runs/report_{PROFILE}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    shell:
+        "({params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p eval_dir results/eval"
+        " -p rl_dir {params.rl_dir} -p figures_dir results/figures -p tables_dir results/tables"
+        " -y '{{methods: {params.methods}, seeds: {params.seeds}, aliases: {params.aliases}}}'"
+        " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir results/notebooks"
+        " --output {params.html_name}) > {log} 2>&1"

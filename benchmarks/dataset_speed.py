@@ -69,7 +69,7 @@ def run(config_path: str, trajectories: int, cores: int) -> dict:
     frames = sum(r["frames"] for r in per_traj)
     capture_s = sum(r["capture_s"] for r in per_traj)
     process_s = sum(r["process_s"] for r in per_traj)
-    mean_frames = cap.rgb_hz * 0.5 * (cap.min_duration + cap.max_duration)
+    mean_frames = cap.rgb_hz * cap.mean_duration
     total_frames = cap.trajectories * mean_frames
     parallel = min(cores, cap.shards)
     minutes = total_frames * (capture_s + process_s) / frames / parallel / 60

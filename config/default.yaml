@@ -139,10 +139,10 @@ pretrain:
   threads: 1                   # two runs share the 2 cores
 
 rl:                            # sized to the workflow's 2-hour budget (README "RL scale"); paper.yaml: N1 1000, N2 3500
-  stage1_iterations: 30        # x 256 steps = 7,680 env steps
-  stage2_iterations: 30
-  n_envs: 2                    # subprocess workers
-  n_steps: 128                 # per env and iteration: 256 env steps per iteration
+  stage1_iterations: 10        # x 256 steps = 2,560 env steps
+  stage2_iterations: 10
+  n_envs: 1                    # one env per run: two runs share the 2 cores
+  n_steps: 256                 # per env and iteration
   batch_size: 128
   n_epochs: 5
   learning_rate: 0.0003
@@ -155,6 +155,12 @@ rl:                            # sized to the workflow's 2-hour budget (README "
   success_window: 10           # training success: the last 10 episodes across all envs (paper)
   checkpoint_every: 10
   threads: 1
+
+evaluation:                    # the paper: 10 manipulations per bottle of the stage-2 policy
+  episodes_per_bottle: 2       # x 15 bottles
+  robustness_episodes_per_bottle: 1
+  robustness_substeps_factor: 2
+  stage: 2
 
 # Methods the workflow trains and evaluates; rerun one ablation with e.g.
 #   snakemake --cores 2 --config variants='[VTAO,v5]' seeds='[0]'

@@ -72,4 +72,8 @@ rl:                            # [Experiments A, implementation details]
   proprio_dim: 128             # M2VTP: proprio linear to 128
   checkpoint_every: 100
   threads: 0
+evaluation:                    # [Experiments A, metrics]
+  episodes_per_bottle: 10      # 10 manipulations per bottle
+  robustness_episodes_per_bottle: 10
+  stage: 2                     # the stage-2 model at iteration 3500
 seeds: [0, 1, 2]               # mean +- std over seeds, as "63±4"

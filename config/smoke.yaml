@@ -45,4 +45,7 @@ rl:
   batch_size: 16
   n_epochs: 1
   checkpoint_every: 1
+evaluation:
+  episodes_per_bottle: 1
+  robustness_episodes_per_bottle: 0
 variants: [VTAO, Base]

@@ -17,7 +17,7 @@ from vtao_lib.data.trajectory import Channel, PoseChannel, min_jerk
 def capture_cfg():
     """4-second demonstrations on a 48 x 36 camera: the smallest the demonstrator allows."""
     cfg = load_config().dataset.capture
-    return replace(cfg, min_duration=4.0, max_duration=4.0, raw_width=48, raw_height=36)
+    return replace(cfg, min_duration=4.0, max_duration=4.0, mean_duration=4.0, raw_width=48, raw_height=36)
 
 
 @pytest.fixture(scope="module")
@@ -43,13 +43,14 @@ def test_streams_run_on_their_own_clocks(raw):
         assert np.all(np.diff(t) > 0), name
         assert np.median(np.diff(t)) == pytest.approx(1.0 / hz, rel=0.02), name
         assert raw.streams[name]["latency"] == LATENCY[name]
-        # Each stream starts LEAD s before the video, whose first frame the PC stamps at the epoch.
-        assert t[0] - (raw.rgb_t[0] - LATENCY["rgb"]) == pytest.approx(LATENCY[name] - LEAD[name], abs=2e-3)
+        # Each stream starts LEAD s before the video, whose first frame the PC stamps at the epoch; both
+        # stamps carry 1 ms (std) of jitter, so their difference is known to about 6 ms (4 std).
+        assert t[0] - (raw.rgb_t[0] - LATENCY["rgb"]) == pytest.approx(LATENCY[name] - LEAD[name], abs=6e-3)
     assert len(raw.rgb_frames) == len(raw.rgb_t) == pytest.approx(4.0 * 30, abs=1)
 
 
 def test_demonstration_turns_the_cap_and_hands_stay_out_of_the_bottle(capture_cfg):
-    eight_seconds = replace(capture_cfg, min_duration=8.0, max_duration=8.0)
+    eight_seconds = replace(capture_cfg, min_duration=8.0, max_duration=8.0, mean_duration=8.0)
     demo, _ = draw_demonstration(eight_seconds, seed=3, trajectory=0)
     t = np.linspace(0.0, demo.duration, 2000)
     cap = demo.cap_angles(t)

@@ -19,7 +19,7 @@ from vtao_lib.config import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-PROFILES = {name: ROOT / "config" / f"{name}.yaml" for name in ("default", "smoke", "paper")}
+PROFILES = {name: ROOT / "config" / f"{name}.yaml" for name in ("default", "smoke", "paper", "long")}
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,14 @@ from vtao_lib.provenance import config_text
 @pytest.fixture(scope="module")
 def cfg():
     base = load_config("config/smoke.yaml")
-    capture = replace(base.dataset.capture, min_duration=4.0, max_duration=4.0, raw_width=48, raw_height=36)
+    capture = replace(
+        base.dataset.capture,
+        min_duration=4.0,
+        max_duration=4.0,
+        mean_duration=4.0,
+        raw_width=48,
+        raw_height=36,
+    )
     processing = replace(base.dataset.processing, image_size=32)
     dataset = replace(base.dataset, capture=capture, processing=processing)
     return replace(base, env=replace(base.env, image_size=32), dataset=dataset)

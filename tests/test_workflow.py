@@ -12,6 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
 ALL_ENCODERS = 13  # V, T, A, VT, VTA, VTO, VTAO, v2, v4, v5, v6, v7, v8 (v1 and v3 reuse VTA and VT)
+ALL_RL_METHODS = ALL_ENCODERS + 3  # and VTA-Scr, Base, Base+Obj; v1 and v3 reuse VTA's and VT's runs
 
 
 def _snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -25,10 +26,14 @@ def _job_counts(output: str) -> dict[str, int]:
 
 
 @pytest.mark.parametrize(
-    ("profile", "shards", "encoders"),
-    [("default", 4, ALL_ENCODERS), ("paper", 24, ALL_ENCODERS), ("smoke", 2, 1)],
+    ("profile", "shards", "encoders", "runs"),
+    [
+        ("default", 4, ALL_ENCODERS, ALL_RL_METHODS),  # 1 seed
+        ("paper", 24, ALL_ENCODERS, 3 * ALL_RL_METHODS),  # 3 seeds
+        ("smoke", 2, 1, 2),  # VTAO and Base
+    ],
 )
-def test_dry_run_lists_the_jobs_of_each_stage(tmp_path, profile, shards, encoders):
+def test_dry_run_lists_the_jobs_of_each_stage(tmp_path, profile, shards, encoders, runs):
     run = _snakemake("-n", "--cores", "1", "--configfile", str(ROOT / f"config/{profile}.yaml"), cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     jobs = _job_counts(run.stdout + run.stderr)
@@ -36,6 +41,9 @@ def test_dry_run_lists_the_jobs_of_each_stage(tmp_path, profile, shards, encoder
     assert jobs["capture"] == shards and jobs["process"] == shards
     assert jobs["pretrain"] == encoders
     assert sum(n for rule, n in jobs.items() if rule.startswith("pretrain_report_")) == encoders
+    for rule in ("rl_stage1", "rl_stage2", "rl_report", "evaluate"):
+        assert jobs[rule] == runs, rule
+    assert jobs["report"] == 1
 
 
 def test_one_ablation_is_rerun_through_the_config(tmp_path):
@@ -43,6 +51,7 @@ def test_one_ablation_is_rerun_through_the_config(tmp_path):
     assert run.returncode == 0, run.stderr
     jobs = _job_counts(run.stdout + run.stderr)
     assert jobs["pretrain"] == 2 and {"pretrain_report_VTAO", "pretrain_report_v5"} <= set(jobs)
+    assert jobs["rl_stage1"] == 2 and jobs["evaluate"] == 2
 
 
 def test_bad_config_fails_with_the_key_name(tmp_path):
@@ -68,6 +77,13 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
         "artifacts/smoke/pretrain/VTAO/encoder.pt",
         "results/figures/pretrain_VTAO_image.png",
         "results/notebooks/02_pretrain_VTAO_smoke.ipynb",
+        "results/notebooks/03_rl_VTAO_0_smoke.ipynb",
+        "results/figures/rl_Base_0_curves.png",
+        "results/eval/VTAO/0.csv",
+        "results/eval/Base/0.csv",
+        "results/tables/main.md",
+        "results/tables/ablation.md",
+        "results/notebooks/05_report_smoke.html",
     ):
         assert (tmp_path / name).stat().st_size > 1000, name
     again = _snakemake("--cores", "2", "--configfile", smoke, cwd=tmp_path)
@@ -79,3 +95,6 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
     )
     jobs = _job_counts(changed.stdout + changed.stderr)
     assert jobs.get("pretrain") == 1 and "capture" not in jobs and "process" not in jobs
+    assert (
+        jobs.get("rl_stage1") == 1 and jobs.get("report") == 1
+    )  # VTAO's runs follow its encoder; Base's do not

@@ -265,6 +265,16 @@ class RLConfig:
 
 
 @dataclass(frozen=True)
+class EvaluationConfig:
+    """The evaluation protocol (paper, Experiments A): deterministic manipulations of each test bottle."""
+
+    episodes_per_bottle: int = _f(lo=1, doc="manipulations per bottle (the paper: 10)")
+    robustness_episodes_per_bottle: int = _f(lo=0, doc="manipulations per bottle with substeps scaled")
+    robustness_substeps_factor: int = _f(lo=2, hi=8, doc="physics substeps multiplied by this")
+    stage: int = _f(lo=1, hi=2, doc="the curriculum stage whose final policy and env are evaluated")
+
+
+@dataclass(frozen=True)
 class Config:
     """One scale of the whole compendium."""
 
@@ -278,6 +288,7 @@ class Config:
     dataset: DatasetConfig
     pretrain: PretrainConfig
     rl: RLConfig
+    evaluation: EvaluationConfig
     variants: list = _f(doc="methods the workflow trains and evaluates (names of experiments.VARIANTS)")
     seeds: list = _f(doc="RL seeds of every method")
 

@@ -1,0 +1,340 @@
+"""Curriculum PPO with a frozen encoder: features, policies per method, stages, resuming, refusals.
+
+Tiny sizes throughout: 32 px images, 10-step episodes, one env, 16 steps per PPO iteration, a VTAO
+encoder pre-trained for one epoch on 16 synthetic frames.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
+
+from vtao_lib import rl_figures
+from vtao_lib.config import load_config
+from vtao_lib.data.store import merge_shards, write_shard
+from vtao_lib.experiments import VARIANTS
+from vtao_lib.models import build_model
+from vtao_lib.pretrain import FrozenEncoder, load_encoder, pretrain
+from vtao_lib.rl import curriculum
+from vtao_lib.rl.encoder_features import EncoderFeatures
+from vtao_lib.rl.iteration_log import IterationLog
+from vtao_lib.rl.policies import policy_spec
+from vtao_lib.rl.rollout import rollout_frames
+from vtao_lib.sim.env import BimanualBottleCapEnv
+
+torch.set_num_threads(1)
+SIZE = 32  # px: 4 patches of 16 px
+EMBED_DIM = 32  # smoke profile's encoder width D
+PROPRIO_DIM = 24  # phi's width in these tests (default 64), distinct from D
+ATTRS = {"config": "dataset: {}", "commit": "test", "created_by": "test", "frame_rate": 30.0}
+QUIET = dict(log=lambda _: None)
+
+
+def tiny_config(**rl):
+    """The smoke profile at 32 px with 10-step episodes, 1 env and 16 steps per iteration on the CPU."""
+    cfg = load_config("config/smoke.yaml")
+    processing = dataclasses.replace(cfg.dataset.processing, image_size=SIZE)
+    rl = {"n_envs": 1, "n_steps": 16, "batch_size": 16, "n_epochs": 1, "proprio_dim": PROPRIO_DIM, **rl}
+    return dataclasses.replace(
+        cfg,
+        device="cpu",
+        env=dataclasses.replace(cfg.env, episode_length=10, image_size=SIZE),
+        dataset=dataclasses.replace(cfg.dataset, processing=processing),
+        pretrain=dataclasses.replace(cfg.pretrain, epochs=1, frames_per_epoch=16, batch_size=8),
+        rl=dataclasses.replace(cfg.rl, **{"stage1_iterations": 1, "stage2_iterations": 1, **rl}),
+    )
+
+
+def synthetic_demo(trajectory: int, length: int, rng: np.random.Generator) -> dict:
+    t = np.arange(length)[:, None] / 10.0  # [N, 1]
+    state = np.array([0.0, 0.1, 0.4, 0.1, -0.2, 0.3, 0.06, 0.15, 0.06], np.float32)
+    return {
+        "trajectory": trajectory,
+        "bottle_id": trajectory % 2,
+        "rgb": rng.integers(0, 256, (length, SIZE, SIZE, 3), dtype=np.uint8),
+        "tactile": (rng.random((length, 40)) > 0.7).astype(np.uint8),
+        "joint_pos": (0.3 * np.sin(t + np.arange(48) / 7.0)).astype(np.float32),
+        "object_state": (state + 0.01 * np.sin(t + trajectory + np.arange(9))).astype(np.float32),
+        "timestamps": np.arange(length) / 30.0,
+    }
+
+
+@pytest.fixture(scope="module")
+def encoder_path(tmp_path_factory):
+    """A VTAO encoder pre-trained by ``pretrain`` on 4 synthetic trajectories (2 held out)."""
+    directory, rng = tmp_path_factory.mktemp("pretrain"), np.random.default_rng(0)
+    shards = [
+        write_shard(directory / f"shard_{i}.h5", [synthetic_demo(t, 8, rng) for t in (i, i + 2)], ATTRS)
+        for i in range(2)
+    ]
+    dataset = merge_shards(shards, directory / "vtao.h5", 0.5, 0, ATTRS)
+    return pretrain(tiny_config(), "VTAO", dataset, directory / "VTAO", **QUIET)
+
+
+@pytest.fixture(scope="module")
+def curriculum_run(encoder_path, tmp_path_factory):
+    """Both stages of VTAO, one iteration each."""
+    out = tmp_path_factory.mktemp("vtao_run")
+    return out, curriculum.train_curriculum(tiny_config(), "VTAO", 0, out, encoder_path, **QUIET)
+
+
+class RawRecorder(VecEnvWrapper):
+    """Keeps a copy of the raw observations (and terminal observations) passing through."""
+
+    def reset(self):
+        self.obs = copy.deepcopy(self.venv.reset())
+        return self.obs
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        self.obs = copy.deepcopy(obs)
+        self.terminal = {
+            i: copy.deepcopy(info["terminal_observation"]) for i, info in enumerate(infos) if dones[i]
+        }
+        return obs, rewards, dones, infos
+
+
+def expected_fusion(encoder: FrozenEncoder, raw: dict, i: int) -> np.ndarray:
+    """h_fs [D] of env i's raw observation, one frame at a time: rgb [S, S, 3] uint8 -> [1, 3, S, S] / 255."""
+    rgb = torch.from_numpy(np.transpose(raw["rgb"][i], (2, 0, 1)).astype(np.float32) / 255.0)[None]
+    tactile, joints = (
+        torch.from_numpy(np.asarray(raw[k][i], np.float32))[None] for k in ("tactile", "joint_pos")
+    )
+    return encoder.fusion_features(rgb, tactile, joints)[0].numpy()
+
+
+def test_wrapper_features_are_the_encoder_applied_to_the_raw_observations(encoder_path):
+    cfg, encoder = tiny_config(), load_encoder(encoder_path)
+    keys = ("rgb", "tactile", "joint_pos", "joint_vel")
+
+    def make():
+        return BimanualBottleCapEnv(stage=1, obs_keys=keys, episode_length=3, config=cfg)
+
+    recorder = RawRecorder(DummyVecEnv([make, make]))
+    venv = EncoderFeatures(recorder, encoder)
+    assert venv.observation_space["fusion"].shape == (EMBED_DIM,)
+    assert venv.observation_space["proprio"].shape == (96,)
+    venv.seed(0)
+    pairs = [(venv.reset(), recorder.obs)]
+    rng, terminal_checked = np.random.default_rng(0), 0
+    for _ in range(3):  # the third step ends both 3-step episodes
+        obs, _, dones, infos = venv.step(rng.uniform(-1, 1, (2, 46)).astype(np.float32))
+        pairs.append((obs, recorder.obs))
+        for i, raw in recorder.terminal.items():
+            batched = {key: value[None] for key, value in raw.items()}
+            np.testing.assert_allclose(
+                infos[i]["terminal_observation"]["fusion"], expected_fusion(encoder, batched, 0), atol=1e-5
+            )
+            terminal_checked += 1
+    assert terminal_checked == 2
+    for features, raw in pairs:
+        assert features["fusion"].dtype == np.float32 and features["fusion"].shape == (2, EMBED_DIM)
+        for i in range(2):
+            np.testing.assert_allclose(features["fusion"][i], expected_fusion(encoder, raw, i), atol=1e-5)
+            np.testing.assert_array_equal(features["proprio"][i][:48], raw["joint_pos"][i])
+            np.testing.assert_array_equal(features["proprio"][i][48:], raw["joint_vel"][i])
+    assert 0 < venv.encoder_seconds < venv.step_seconds and 0 < venv.encoder_share < 1
+    venv.close()
+
+
+def test_wrapper_asks_only_for_what_the_encoder_reads():
+    cfg = tiny_config()
+    tactile_only = FrozenEncoder(build_model("T", cfg.pretrain, SIZE))
+
+    def make():
+        return BimanualBottleCapEnv(stage=1, obs_keys=("tactile", "joint_pos", "joint_vel"), config=cfg)
+
+    venv = EncoderFeatures(DummyVecEnv([make]), tactile_only)  # no rgb rendered
+    assert venv.reset()["fusion"].shape == (1, EMBED_DIM)
+    with pytest.raises(ValueError, match=r"lack \['rgb'\]"):
+        EncoderFeatures(DummyVecEnv([make]), FrozenEncoder(build_model("VTAO", cfg.pretrain, SIZE)))
+    venv.close()
+
+
+OBS_KEYS = {  # what each method's envs observe: the encoder's inputs (or the scratch/base inputs) and P
+    **{name: {"rgb", "tactile"} for name in ("VT", "VTA", "VTO", "VTAO", *(f"v{k}" for k in range(1, 9)))},
+    "V": {"rgb"}, "T": {"tactile"}, "A": set(), "VTA-Scr": {"rgb", "tactile"}, "Base": set(),
+    "Base+Obj": {"object_state"},
+}  # fmt: skip
+
+
+def test_policy_spec_of_every_method():
+    cfg = tiny_config()
+    assert set(OBS_KEYS) == set(VARIANTS)
+    for name, extra in OBS_KEYS.items():
+        keys, needs_encoder, kwargs = policy_spec(name, cfg)
+        assert set(keys) == extra | {"joint_pos", "joint_vel"}, name
+        assert needs_encoder == (name not in ("VTA-Scr", "Base", "Base+Obj")), name
+        assert kwargs["net_arch"] == cfg.rl.net_arch and kwargs["log_std_init"] == cfg.rl.log_std_init
+
+
+@pytest.mark.parametrize(
+    "variant, features",
+    [
+        ("VTAO", EMBED_DIM + PROPRIO_DIM),  # h_fs [32] + phi(P) [24]
+        ("Base", PROPRIO_DIM),  # phi(P)
+        ("Base+Obj", PROPRIO_DIM + 9),  # phi(P) + the raw object state
+        ("VTA-Scr", 3 * 64 + PROPRIO_DIM),  # CNN [64] + tactile MLP [64] + joint MLP [64] + phi(P)
+    ],
+)
+def test_each_method_builds_its_policy_with_the_right_input_size(variant, features, encoder_path, tmp_path):
+    cfg = tiny_config()
+    encoder = curriculum.open_encoder(variant, encoder_path if variant == "VTAO" else None, cfg, "cpu")
+    venv = curriculum.make_policy_env(cfg, variant, 1, encoder, "cpu")
+    model = curriculum.new_ppo(cfg, variant, venv, 0, "cpu", tmp_path)
+    policy = model.policy
+    assert policy.features_extractor.features_dim == features
+    assert policy.features_extractor.phi.in_features == 96
+    assert policy.mlp_extractor.policy_net[0].in_features == features
+    assert policy.mlp_extractor.value_net[0].in_features == features
+    if variant == "VTA-Scr":
+        assert policy.observation_space["rgb"].shape == (3, SIZE, SIZE)  # channels first into the CNN
+    action, _ = model.predict(venv.reset(), deterministic=True)
+    assert action.shape == (1, 46)
+    venv.close()
+
+
+def test_training_success_is_the_moving_average_of_the_last_episodes_across_envs(tmp_path):
+    log = IterationLog(
+        tmp_path / "progress.csv", stage=1, iteration_steps=4, window_size=3, log=lambda _: None
+    )
+    log.model = SimpleNamespace(logger=Logger(None, []))
+
+    def summary(success, honest):
+        return {"success": success, "honest_success": honest, "cap_angle": 4.5 if success else 1.0,
+                "explained_fraction": 1.0, "max_penetration": 0.001, "max_contact_force": 5.0,
+                "peak_cap_speed": 1.0, "bottle_fell": False}  # fmt: skip
+
+    terms = {"reward_terms": {"a": 1.0, "b": -0.5}}
+    steps = [  # two envs; episodes end (done) with these outcomes, in this order
+        [None, summary(True, True)],
+        [summary(False, False), None],
+        [summary(True, False), summary(True, True)],
+        [None, None],
+    ]
+    for step in steps:
+        log.locals = {
+            "infos": [{**terms, **({"episode_summary": s} if s else {})} for s in step],
+            "dones": np.array([s is not None for s in step]),
+            "rewards": np.array([0.5, 0.5]),
+        }
+        log._on_step()
+    log.num_timesteps = 8
+    log._on_rollout_end()
+    row = pd.read_csv(tmp_path / "progress.csv").iloc[0]
+    assert (row.iteration, row.episodes) == (2, 4)
+    assert row.success == pytest.approx(2 / 3)  # the last 3 of 4 episodes: fail, success, success
+    assert row.honest_success == pytest.approx(1 / 3)
+    assert (row.reward, row.reward_a, row.reward_b) == (0.5, 1.0, -0.5)
+
+
+def test_curriculum_runs_both_stages_and_writes_its_layout(curriculum_run, encoder_path):
+    out, final = curriculum_run
+    assert final == out / "stage2" / "stage2_final.zip"
+    for stage in (1, 2):
+        rows = pd.read_csv(out / f"stage{stage}" / "progress.csv")
+        assert list(rows.iteration) == [1] and list(rows.timesteps) == [16] and set(rows.stage) == {stage}
+        assert (out / f"stage{stage}" / f"stage{stage}_final.zip").exists()
+        assert list((out / f"stage{stage}" / "tensorboard").rglob("events.out.tfevents.*"))
+    metadata = json.loads((out / "metadata.json").read_text())
+    assert (metadata["variant"], metadata["seed"], metadata["iterations"], metadata["timesteps"]) == (
+        "VTAO",
+        0,
+        2,
+        32,
+    )
+    assert metadata["stages"]["stage2"]["init_from"] == str(out / "stage1" / "stage1_final.zip")
+    assert metadata["created_by"] == "vtao_lib.rl.curriculum" and "rl:" in metadata["config"]
+    logs = []
+    curriculum.train_curriculum(tiny_config(), "VTAO", 0, out, encoder_path, log=logs.append)
+    assert logs and all("already holds" in line for line in logs)
+
+
+def policy_parameters(path) -> dict[str, torch.Tensor]:
+    return PPO.load(path, device="cpu").policy.state_dict()
+
+
+def test_stage_two_starts_from_the_stage_one_weights(curriculum_run, encoder_path, tmp_path):
+    out, _ = curriculum_run
+    stage1 = policy_parameters(out / "stage1" / "stage1_final.zip")
+    frozen = tiny_config(learning_rate=0.0)  # stage 2 then ends with the parameters it started from
+    handed = curriculum.train_stage(frozen, "VTAO", 0, 2, tmp_path / "a", encoder_path,
+                                    init_from=out / "stage1" / "stage1_final.zip", **QUIET)  # fmt: skip
+    for name, value in policy_parameters(handed).items():
+        assert torch.equal(value, stage1[name]), name
+    scratch = curriculum.train_stage(frozen, "VTAO", 0, 2, tmp_path / "b", encoder_path, **QUIET)
+    assert any(not torch.equal(v, stage1[k]) for k, v in policy_parameters(scratch).items())
+    with pytest.raises(ValueError, match="trained for variant VTAO, not Base"):
+        curriculum.train_stage(
+            frozen, "Base", 0, 2, tmp_path / "c", init_from=out / "stage1" / "stage1_final.zip"
+        )
+
+
+def test_an_interrupted_stage_resumes_from_its_checkpoint(tmp_path):
+    curriculum.train_stage(tiny_config(stage2_iterations=0), "Base", 0, 1, tmp_path, **QUIET)
+    progress = tmp_path / "stage1" / "progress.csv"
+    with progress.open() as handle:
+        header = next(csv.reader(handle))
+    with progress.open("a", newline="") as handle:  # a row written after the checkpoint, then a crash
+        csv.DictWriter(handle, header).writerow({"stage": 1, "iteration": 2, "timesteps": 999})
+    logs = []
+    cfg = tiny_config(stage1_iterations=2, stage2_iterations=0)
+    final = curriculum.train_stage(cfg, "Base", 0, 1, tmp_path, log=logs.append)
+    assert any("resuming" in line and "after iteration 1 of 2" in line for line in logs)
+    rows = pd.read_csv(progress)
+    assert list(rows.iteration) == [1, 2] and list(rows.timesteps) == [16, 32]
+    # Episodes of 10 steps: one ended in the first 16 steps; the resumed envs restart at step 16, so one
+    # more ends at step 26. The count carries over the interruption: 1, then 2.
+    assert list(rows.episodes) == [1, 2]
+    assert PPO.load(final, device="cpu").num_timesteps == 32
+    assert json.loads((tmp_path / "stage1" / "state.json").read_text())["iterations"] == 2
+    assert json.loads((tmp_path / "metadata.json").read_text())["iterations"] == 2
+    with pytest.raises(ValueError, match="another definition"):
+        curriculum.train_stage(tiny_config(stage1_iterations=3, gamma=0.5), "Base", 0, 1, tmp_path, **QUIET)
+    frames = rollout_frames(curriculum.load_policy(final), cfg, "Base", 1, 2, seed=3)
+    assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * 2  # rendered though Base sees no image
+
+
+def test_encoders_of_another_variant_are_refused(encoder_path, tmp_path):
+    cfg = tiny_config()
+    for variant in ("VT", "v1"):
+        with pytest.raises(ValueError, match=f"encoder of variant VTAO, not of {variant}"):
+            curriculum.train_stage(cfg, variant, 0, 1, tmp_path, encoder_path, **QUIET)
+    with pytest.raises(ValueError, match="v1 uses the encoder pre-trained as VTA"):
+        curriculum.train_stage(cfg, "v1", 0, 1, tmp_path, encoder_path, **QUIET)
+    with pytest.raises(ValueError, match="needs the encoder pre-trained as VTAO"):
+        curriculum.train_stage(cfg, "VTAO", 0, 1, tmp_path, **QUIET)
+    with pytest.raises(ValueError, match="Base has no pre-trained encoder"):
+        curriculum.train_stage(cfg, "Base", 0, 1, tmp_path, encoder_path, **QUIET)
+    assert not (tmp_path / "stage1").exists()
+
+
+def test_figures_and_rollout_strip(curriculum_run, encoder_path, tmp_path):
+    out, final = curriculum_run
+    cfg = tiny_config()
+    rows = curriculum.progress(out)
+    x, boundary = rl_figures.curriculum_axis(rows)
+    assert list(x) == [1, 2] and boundary == 1
+    frames = rollout_frames(
+        curriculum.load_policy(final), cfg, "VTAO", 2, 3, seed=5, encoder=load_encoder(encoder_path)
+    )
+    assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * len(frames)
+    assert frames[-1]["step"] <= 10 and all(f["tactile"].shape == (40,) for f in frames)
+    paths = [
+        rl_figures.success_curves(rows, cfg.rl.success_window, tmp_path / "curves.png"),
+        rl_figures.reward_curves(rows, tmp_path / "rewards.png"),
+        rl_figures.honesty_curves(rows, cfg.env.honesty, tmp_path / "honesty.png"),
+        rl_figures.rollout_strip(frames, tmp_path / "rollout.png"),
+    ]
+    assert all(path.stat().st_size > 1000 for path in paths)

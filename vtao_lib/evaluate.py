@@ -1,0 +1,146 @@
+"""The evaluation protocol (paper, Experiments A): the final stage-2 policy, deterministic actions,
+``episodes_per_bottle`` manipulations of each of the 10 seen and 5 unseen bottles, success = cap angle
+> 4 rad; and the same again with the physics substeps multiplied (the robustness check: a result that
+lives on solver artefacts does not survive a finer step).
+
+One CSV row per episode (the contract of ``vtao_lib.report``): method, seed, bottle, split, episode,
+substeps_factor, cap_angle, explained_fraction, max_penetration, max_contact_force, success (the paper's
+definition) and honest_success (also >= 80 % of the rotation explained, penetration < 5 mm, contact
+force < 20 N). Episode e of bottle b resets with seed ``1_000_000 + 10_000 * seed + 100 * b + e``, so
+every method meets the same initial states, and none of the training resets.
+
+    python -m vtao_lib.evaluate --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
+        [--encoder encoder.pt]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from vtao_lib.config import Config, load_config
+from vtao_lib.experiments import get_variant
+from vtao_lib.rl.curriculum import load_policy, open_encoder
+from vtao_lib.rl.encoder_features import encoder_observation
+from vtao_lib.rl.policies import policy_spec
+from vtao_lib.rl.privileged import with_substeps_scaled
+from vtao_lib.sim.env import BimanualBottleCapEnv
+
+COLUMNS = (
+    "method", "seed", "bottle", "split", "episode", "substeps_factor", "cap_angle", "explained_fraction",
+    "max_penetration", "max_contact_force", "success", "honest_success",
+)  # fmt: skip
+EVAL_SEED_BASE = 1_000_000
+
+
+def episode_seed(seed: int, bottle: int, episode: int) -> int:
+    return EVAL_SEED_BASE + 10_000 * seed + 100 * bottle + episode
+
+
+def run_episode(env: BimanualBottleCapEnv, model, obs_keys, encoder, device, reset_seed: int, bottle: int):
+    """One deterministic episode; returns the env's episode summary."""
+    obs, _ = env.reset(seed=reset_seed, options={"bottle": bottle})
+    while True:
+        batch = {key: obs[key][None] for key in obs_keys}  # [1, ...]
+        if encoder is not None:
+            batch = encoder_observation(encoder, batch, device)
+        action, _ = model.predict(batch, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action[0])
+        if terminated or truncated:
+            return info["episode_summary"]
+
+
+def evaluate_policy(
+    cfg: Config,
+    variant: str,
+    seed: int,
+    policy_path: str | Path,
+    encoder_path: str | Path | None = None,
+    log=print,
+) -> list[dict]:
+    """Every evaluation episode of one trained policy, as rows of :data:`COLUMNS`."""
+    name = get_variant(variant).name
+    device = torch.device("cpu")
+    encoder = open_encoder(name, encoder_path, cfg, device)
+    model = load_policy(policy_path, device=device)
+    obs_keys, _, _ = policy_spec(name, cfg)
+    ev = cfg.evaluation
+    runs = [(1, ev.episodes_per_bottle), (ev.robustness_substeps_factor, ev.robustness_episodes_per_bottle)]
+    splits = {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
+    rows = []
+    for factor, episodes in runs:
+        if episodes == 0:
+            continue
+        env_cfg = cfg if factor == 1 else with_substeps_scaled(cfg, factor)
+        env = BimanualBottleCapEnv(
+            stage=ev.stage,
+            bottles=[*cfg.bottles.seen, *cfg.bottles.unseen],
+            obs_keys=obs_keys,
+            config=env_cfg,
+        )
+        try:
+            for split, bottles in splits.items():
+                for bottle in bottles:
+                    start = time.perf_counter()
+                    for e in range(episodes):
+                        summary = run_episode(
+                            env, model, obs_keys, encoder, device, episode_seed(seed, bottle, e), bottle
+                        )
+                        rows.append(
+                            {
+                                "method": name, "seed": seed, "bottle": bottle, "split": split, "episode": e,
+                                "substeps_factor": factor,
+                                **{k: summary[k] for k in COLUMNS[6:]},
+                            }
+                        )  # fmt: skip
+                    wins = sum(r["honest_success"] for r in rows[-episodes:])
+                    log(
+                        f"{name} seed {seed} x{factor} substeps, bottle {bottle} ({split}): "
+                        f"{wins}/{episodes} honest successes, {time.perf_counter() - start:.1f} s"
+                    )
+        finally:
+            env.close()
+    return rows
+
+
+def write_rows(rows: list[dict], path: str | Path) -> Path:
+    """The rows as a CSV, written to a temporary file and renamed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (int(v) if isinstance(v, (bool, np.bool_)) else v) for k, v in row.items()})
+    os.replace(tmp, path)
+    return path
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--config", type=Path, required=True)
+    parser.add_argument("--variant", required=True)
+    parser.add_argument("--seed", type=int, required=True)
+    parser.add_argument("--policy", type=Path, required=True, help="the final PPO zip of the evaluated stage")
+    parser.add_argument("--encoder", type=Path, default=None)
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+    cfg = load_config(args.config)
+    if cfg.rl.threads:
+        torch.set_num_threads(cfg.rl.threads)
+    rows = evaluate_policy(cfg, args.variant, args.seed, args.policy, args.encoder)
+    write_rows(rows, args.out)
+    print(f"wrote {args.out}: {len(rows)} episodes", flush=True)
+
+
+if __name__ == "__main__":
+    main()

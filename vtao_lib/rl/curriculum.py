@@ -1,0 +1,350 @@
+"""The paper's two-stage curriculum PPO (Method C) for one method and seed.
+
+Stage 1 (bottle fixed, stage-1 rewards) trains ``rl.stage1_iterations`` PPO iterations; stage 2 (bottle
+free, stage-2 rewards) trains ``rl.stage2_iterations`` more in a fresh PPO on the stage-2 envs whose
+parameters (policy and Adam state) are loaded from stage 1's final zip. One iteration is ``rl.n_steps``
+steps of each of ``rl.n_envs`` envs (subprocess workers when more than one) on the seen bottles, then
+``rl.n_epochs`` PPO epochs. The envs observe what the method's policy needs (``policies.policy_spec``);
+for a pre-trained method :class:`EncoderFeatures` turns the observations into {h_fs, proprioception}.
+Seeds: PPO and torch get ``1000 * seed``, env worker k ``1000 * seed + k``.
+
+Layout of ``out_dir``::
+
+    stage{1,2}/progress.csv         one row per iteration (vtao_lib.rl.iteration_log)
+    stage{1,2}/tensorboard/         SB3's scalars and the same curves (curriculum/...)
+    stage{1,2}/checkpoints/, state.json   the latest checkpoint (vtao_lib.rl.stage_checkpoint)
+    stage{1,2}/stage{1,2}_final.zip the stage's final PPO
+    metadata.json                   written last, once the final stage is done
+
+A stage resumes from its latest checkpoint (every ``rl.checkpoint_every`` iterations), also when its
+iteration budget was raised; a finished stage returns at once.
+
+CLI: ``python -m vtao_lib.rl.curriculum --config CFG --variant NAME --seed S --stage {1,2} --out DIR
+[--encoder PATH] [--init STAGE1_ZIP]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pandas as pd
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
+
+from vtao_lib.config import Config, load_config, to_dict
+from vtao_lib.experiments import get_variant, pretrain_source
+from vtao_lib.pretrain import FrozenEncoder, load_encoder, resolve_device
+from vtao_lib.provenance import provenance
+from vtao_lib.rl.encoder_features import EncoderFeatures
+from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
+from vtao_lib.rl.policies import policy_spec
+from vtao_lib.rl.stage_checkpoint import (
+    PeriodicCheckpoint,
+    read_state,
+    save_checkpoint,
+    save_model,
+    write_json,
+)
+from vtao_lib.sim.env import BimanualBottleCapEnv
+
+CREATED_BY = "vtao_lib.rl.curriculum"
+METADATA, PROGRESS, TENSORBOARD = "metadata.json", "progress.csv", "tensorboard"
+BUDGET_KEYS = ("stage1_iterations", "stage2_iterations", "checkpoint_every", "threads")
+
+
+# ----- layout and settings ------------------------------------------------------------------------------
+def stage_dir(out_dir: str | Path, stage: int) -> Path:
+    return Path(out_dir) / f"stage{stage}"
+
+
+def final_model(out_dir: str | Path, stage: int) -> Path:
+    """The stage's final PPO zip."""
+    return stage_dir(out_dir, stage) / f"stage{stage}_final.zip"
+
+
+def stage_iterations(cfg: Config, stage: int) -> int:
+    if stage not in (1, 2):
+        raise ValueError(f"stage: expected 1 or 2, got {stage!r}")
+    return cfg.rl.stage1_iterations if stage == 1 else cfg.rl.stage2_iterations
+
+
+def last_stage(cfg: Config) -> int:
+    """The stage that ends the curriculum (1 when stage 2 has no iterations)."""
+    return 2 if cfg.rl.stage2_iterations else 1
+
+
+def training_definition(cfg: Config) -> dict:
+    """The settings a resumed stage must share with its checkpoint: env, bottles, rl but its budgets."""
+    data = to_dict(cfg)
+    rl = {key: value for key, value in data["rl"].items() if key not in BUDGET_KEYS}
+    return {"env": data["env"], "bottles": data["bottles"], "rl": rl}
+
+
+# ----- envs, encoder, PPO -------------------------------------------------------------------------------
+def make_vec_env(cfg: Config, stage: int, obs_keys: tuple[str, ...], n_envs: int) -> VecEnv:
+    """``n_envs`` stage envs on the seen bottles (forked workers when more than one), with episode stats."""
+
+    def make() -> BimanualBottleCapEnv:
+        return BimanualBottleCapEnv(stage=stage, bottles="seen", obs_keys=obs_keys, config=cfg)
+
+    fns = [make] * n_envs
+    return VecMonitor(SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns))
+
+
+def open_encoder(variant_name: str, encoder_path, cfg: Config, device) -> FrozenEncoder | None:
+    """The frozen encoder the method needs (None for VTA-Scr, Base, Base+Obj); wrong ones are refused."""
+    name = get_variant(variant_name).name
+    _, needs_encoder, _ = policy_spec(name, cfg)
+    if not needs_encoder:
+        if encoder_path is not None:
+            raise ValueError(f"variant {name} has no pre-trained encoder; got encoder {encoder_path}")
+        return None
+    if encoder_path is None:
+        raise ValueError(f"variant {name} needs the encoder pre-trained as {pretrain_source(name)}")
+    try:
+        encoder = load_encoder(encoder_path, expected_variant=name, device=device)
+    except ValueError as err:
+        raise ValueError(
+            f"{err} (variant {name} uses the encoder pre-trained as {pretrain_source(name)})"
+        ) from err
+    if get_variant(name).vision and encoder.image_size != cfg.env.image_size:
+        raise ValueError(
+            f"{encoder_path} was pre-trained on {encoder.image_size} px images, the envs render "
+            f"env.image_size = {cfg.env.image_size} px"
+        )
+    return encoder
+
+
+def make_policy_env(
+    cfg: Config, variant_name: str, stage: int, encoder: FrozenEncoder | None, device
+) -> VecEnv:
+    """The envs as the method's policy sees them: raw observations, or {h_fs, proprio} with an encoder."""
+    obs_keys, _, _ = policy_spec(variant_name, cfg)
+    venv = make_vec_env(cfg, stage, obs_keys, cfg.rl.n_envs)
+    return EncoderFeatures(venv, encoder, device) if encoder is not None else venv
+
+
+def new_ppo(cfg: Config, variant_name: str, venv: VecEnv, seed: int, device, tensorboard: Path) -> PPO:
+    """A fresh PPO with the rl settings of ``cfg`` and the method's policy."""
+    rl = cfg.rl
+    return PPO(
+        "MultiInputPolicy",
+        venv,
+        n_steps=rl.n_steps,
+        batch_size=rl.batch_size,
+        n_epochs=rl.n_epochs,
+        learning_rate=rl.learning_rate,
+        gamma=rl.gamma,
+        gae_lambda=rl.gae_lambda,
+        clip_range=rl.clip_range,
+        policy_kwargs=policy_spec(variant_name, cfg)[2],
+        tensorboard_log=str(tensorboard),
+        seed=1000 * seed,
+        device=device,
+        verbose=0,
+    )
+
+
+def load_stage_weights(model: PPO, init_from: Path, variant_name: str, device) -> None:
+    """Load a finished stage's parameters (policy and optimizer) into ``model``; refuse another method's."""
+    init_from = Path(init_from)
+    if not init_from.is_file():
+        raise FileNotFoundError(f"{init_from}: no such PPO zip to start from")
+    source = read_state(init_from.parent)
+    if source is not None and source["variant"] != variant_name:
+        raise ValueError(f"{init_from} was trained for variant {source['variant']}, not {variant_name}")
+    model.set_parameters(str(init_from), exact_match=True, device=device)
+
+
+# ----- training -----------------------------------------------------------------------------------------
+def train_stage(
+    cfg: Config,
+    variant: str,
+    seed: int,
+    stage: int,
+    out_dir: str | Path,
+    encoder_path: str | Path | None = None,
+    init_from: str | Path | None = None,
+    log: Callable[[str], None] = print,
+) -> Path:
+    """Train (or resume, or return) one stage of ``variant``; the path of its final zip.
+
+    ``init_from``: a finished stage's zip to start from (stage 1's final for stage 2; None starts from
+    scratch). The method's encoder (``encoder_path``) is needed exactly when it is pre-trained.
+    """
+    name = get_variant(variant).name
+    iterations = stage_iterations(cfg, stage)
+    if iterations == 0:
+        raise ValueError(f"rl.stage{stage}_iterations is 0: stage {stage} has nothing to train")
+    device = resolve_device(cfg.device)
+    encoder = open_encoder(name, encoder_path, cfg, device)
+    out, directory, final = Path(out_dir), stage_dir(out_dir, stage), final_model(out_dir, stage)
+    identity = {"variant": name, "seed": seed, "stage": stage, "definition": training_definition(cfg)}
+    state = read_state(directory)
+    done = check_resumable(state, identity, iterations, directory)
+    if done == iterations and final.exists():
+        log(f"{name} stage {stage}: {directory} already holds all {iterations} iterations")
+        if stage == last_stage(cfg) and not (out / METADATA).exists():
+            write_metadata(cfg, name, seed, out, encoder_path)
+        return final
+
+    if cfg.rl.threads:
+        torch.set_num_threads(cfg.rl.threads)
+    reset_outputs(out, directory, final, state, done)
+    iteration_steps = cfg.rl.n_steps * cfg.rl.n_envs
+    venv = make_policy_env(cfg, name, stage, encoder, device)
+    try:
+        if state is None:
+            model = new_ppo(cfg, name, venv, seed, device, directory / TENSORBOARD)
+            if init_from is not None:
+                load_stage_weights(model, init_from, name, device)
+        else:
+            checkpoint = directory / state["checkpoint"]
+            log(f"{name} stage {stage}: resuming {checkpoint} after iteration {done} of {iterations}")
+            board = str(directory / TENSORBOARD)
+            model = PPO.load(checkpoint, env=venv, device=device, tensorboard_log=board)
+        previous = state or {"seconds": 0.0, "window": [], "episodes": 0, "init_from": init_from}
+        stats = IterationLog(
+            directory / PROGRESS, stage, iteration_steps, cfg.rl.success_window, previous["window"],
+            previous["episodes"], lambda line: log(f"{name} {line}"),
+        )  # fmt: skip
+        start = time.perf_counter()
+
+        def state_after(iterations_done: int) -> dict:
+            return {
+                **identity,
+                "iterations": iterations_done,
+                "timesteps": iterations_done * iteration_steps,
+                "episodes": stats.episodes,
+                "window": list(stats.window),
+                "seconds": round(previous["seconds"] + time.perf_counter() - start, 2),
+                "init_from": None if previous["init_from"] is None else str(previous["init_from"]),
+            }
+
+        checkpoints = PeriodicCheckpoint(
+            directory, cfg.rl.checkpoint_every, iteration_steps, state_after, done
+        )
+        model.learn(
+            iterations * iteration_steps - model.num_timesteps,
+            callback=CallbackList([stats, checkpoints]),
+            reset_num_timesteps=state is None,
+            tb_log_name=f"stage{stage}",
+        )
+        save_checkpoint(model, directory, state_after(iterations))
+        save_model(model, final)
+    finally:
+        venv.close()
+    if stage == last_stage(cfg):
+        write_metadata(cfg, name, seed, out, encoder_path)
+    return final
+
+
+def reset_outputs(out: Path, directory: Path, final: Path, state: dict | None, done: int) -> None:
+    """Mark the run unfinished and drop the outputs that the checkpoint resumed from does not cover."""
+    (out / METADATA).unlink(missing_ok=True)
+    final.unlink(missing_ok=True)
+    directory.mkdir(parents=True, exist_ok=True)
+    if state is None:  # leftovers of a run interrupted before its first checkpoint
+        (directory / PROGRESS).unlink(missing_ok=True)
+        shutil.rmtree(directory / TENSORBOARD, ignore_errors=True)
+    else:
+        keep_iterations(directory / PROGRESS, done)
+
+
+def check_resumable(state: dict | None, identity: dict, iterations: int, directory: Path) -> int:
+    """Iterations already done in ``directory``; refuses a checkpoint of another run or a longer one."""
+    if state is None:
+        return 0
+    differ = sorted(key for key, value in identity.items() if state.get(key) != value)
+    if differ:
+        raise ValueError(f"{directory} holds a run with another {', '.join(differ)}; use another out folder")
+    if state["iterations"] > iterations:
+        raise ValueError(
+            f"{directory} has {state['iterations']} iterations, more than the {iterations} asked"
+        )
+    return state["iterations"]
+
+
+def train_curriculum(
+    cfg: Config,
+    variant: str,
+    seed: int,
+    out_dir: str | Path,
+    encoder_path: str | Path | None = None,
+    log: Callable[[str], None] = print,
+) -> Path:
+    """Stage 1, then stage 2 from stage 1's final weights; the final zip of the last stage."""
+    final = train_stage(cfg, variant, seed, 1, out_dir, encoder_path, log=log)
+    if last_stage(cfg) == 2:
+        final = train_stage(cfg, variant, seed, 2, out_dir, encoder_path, init_from=final, log=log)
+    return final
+
+
+# ----- results ------------------------------------------------------------------------------------------
+def progress(out_dir: str | Path) -> pd.DataFrame:
+    """The per-iteration rows of every stage present, stage 1 first."""
+    paths = [stage_dir(out_dir, s) / PROGRESS for s in (1, 2) if (stage_dir(out_dir, s) / PROGRESS).exists()]
+    if not paths:
+        raise FileNotFoundError(f"{out_dir}: no stage{{1,2}}/{PROGRESS}")
+    return pd.concat([pd.read_csv(path) for path in paths], ignore_index=True)
+
+
+def write_metadata(cfg: Config, variant: str, seed: int, out: Path, encoder_path) -> Path:
+    """``out/metadata.json``: what ran, how long, the final training success; written last."""
+    rows = progress(out)
+    stages = {}
+    for stage in (1, 2):
+        state = read_state(stage_dir(out, stage))
+        if state is None:
+            continue
+        last = rows[rows.stage == stage].iloc[-1]
+        stages[f"stage{stage}"] = {
+            **{key: state[key] for key in ("iterations", "timesteps", "episodes", "seconds", "init_from")},
+            "final_success": float(last.success),
+            "final_honest_success": float(last.honest_success),
+        }
+    metadata = {
+        "variant": variant,
+        "seed": seed,
+        "encoder": None if encoder_path is None else str(encoder_path),
+        "iterations": sum(s["iterations"] for s in stages.values()),
+        "timesteps": sum(s["timesteps"] for s in stages.values()),
+        "seconds": round(sum(s["seconds"] for s in stages.values()), 1),
+        "final_success": stages[f"stage{last_stage(cfg)}"]["final_success"],
+        "stages": stages,
+        **provenance(cfg, CREATED_BY),
+    }
+    return write_json(out / METADATA, metadata)
+
+
+def load_policy(path: str | Path, device: str | torch.device = "cpu") -> PPO:
+    """A stage's PPO zip (e.g. :func:`final_model`), without envs."""
+    return PPO.load(Path(path), device=device)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--config", type=Path, required=True)
+    parser.add_argument("--variant", required=True)
+    parser.add_argument("--seed", type=int, required=True)
+    parser.add_argument("--stage", type=int, choices=(1, 2), required=True)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--encoder", type=Path, default=None, help="encoder.pt of a pre-trained method")
+    parser.add_argument("--init", type=Path, default=None, help="the zip to start from (stage 1's final)")
+    args = parser.parse_args(argv)
+    train_stage(
+        load_config(args.config), args.variant, args.seed, args.stage, args.out, args.encoder, args.init
+    )
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,84 @@
+"""Checkpoints of one curriculum stage: PPO zips and the ``state.json`` that names the latest one.
+
+A checkpoint is written in two atomic steps: the PPO zip under ``checkpoints/``, then ``state.json``
+naming it (the commit point: the zip it names always exists), then older zips are removed. A stage is
+resumed by loading the zip ``state.json`` names; the state also carries the episode window of the
+training-success moving average, so the curve continues where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+
+from vtao_lib.pretrain import write_atomic
+
+STATE = "state.json"
+CHECKPOINTS = "checkpoints"
+
+
+def read_state(stage_dir: Path) -> dict | None:
+    """The stage's state.json, or None for a stage never checkpointed."""
+    path = Path(stage_dir) / STATE
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def json_ready(value):
+    """``value`` with NaN and infinities replaced by None, in nested dicts and lists too."""
+    if isinstance(value, dict):
+        return {key: json_ready(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(item) for item in value]
+    return None if isinstance(value, float) and not math.isfinite(value) else value
+
+
+def write_json(path: Path, data: dict) -> Path:
+    """``data`` as indented, strict JSON at ``path`` (NaN as null), atomically."""
+    text = json.dumps(json_ready(data), indent=2, allow_nan=False) + "\n"
+    return write_atomic(path, lambda f: f.write(text), binary=False)
+
+
+def save_model(model: PPO, path: Path) -> Path:
+    """``model`` as an SB3 zip at ``path``, atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return write_atomic(path, model.save)
+
+
+def save_checkpoint(model: PPO, stage_dir: Path, state: dict) -> Path:
+    """Checkpoint ``model`` after ``state["iterations"]`` iterations; returns the zip's path."""
+    name = f"{CHECKPOINTS}/iteration_{state['iterations']:05d}.zip"
+    path = save_model(model, stage_dir / name)
+    write_json(stage_dir / STATE, {**state, "checkpoint": name})
+    for old in (stage_dir / CHECKPOINTS).glob("iteration_*.zip"):
+        if old != path:
+            old.unlink()
+    return path
+
+
+class PeriodicCheckpoint(BaseCallback):
+    """Checkpoint every ``every`` iterations, at the start of the next rollout: SB3 ends a rollout before
+    the PPO update of its iteration, so only then does the model hold that iteration's update.
+
+    ``state(iterations)`` gives the state.json content; ``saved`` is the iteration already on disk.
+    """
+
+    def __init__(
+        self, stage_dir: Path, every: int, iteration_steps: int, state: Callable[[int], dict], saved: int = 0
+    ):
+        super().__init__()
+        self.stage_dir, self.every, self.iteration_steps = Path(stage_dir), every, iteration_steps
+        self.state, self.saved = state, saved
+
+    def _on_rollout_start(self) -> None:
+        done = self.num_timesteps // self.iteration_steps
+        if done > self.saved and done % self.every == 0:
+            save_checkpoint(self.model, self.stage_dir, self.state(done))
+            self.saved = done
+
+    def _on_step(self) -> bool:
+        return True
