@@ -152,7 +152,7 @@ rule capture:
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "dataset.capture"),
-        raw_root=f"{ART}/raw",
+        raw_root=lambda wc, output: str(Path(output.manifest).parent),
     log:
         f"logs/capture_{PROFILE}_{{shard}}.log",
     benchmark:
@@ -225,7 +225,7 @@ rule dataset_report:
         papermill=PAPERMILL,
         config=RESOLVED,
         settings=fingerprint("seed", "dataset", "env", "bottles"),
-        raw_root=f"{ART}/raw",
+        raw_root=lambda wc, input: str(Path(input.manifests[0]).parent),
     log:
         f"logs/dataset_report_{PROFILE}.log",
     benchmark:
@@ -284,7 +284,7 @@ for _variant in PRETRAINED:
             config=RESOLVED,
             settings=fingerprint("seed", "pretrain", "dataset.processing"),
             variant=_variant,
-            run_dir=f"{ART}/pretrain/{_variant}",
+            run_dir=lambda wc, input: str(Path(input.metadata).parent),
         log:
             f"logs/pretrain_report_{PROFILE}_{_variant}.log",
         benchmark:
@@ -436,7 +436,7 @@ rule report:
         methods=lambda wc: json.dumps(list(CFG.variants)),
         seeds=json.dumps(SEEDS),
         aliases=json.dumps(RL_ALIASES),
-        rl_dir=RL_DIR,
+        rl_dir=lambda wc, input: str(Path(input.curves[0]).parents[3]),
         html_name=f"05_report_{PROFILE}",
     log:
         f"logs/report_{PROFILE}.log",

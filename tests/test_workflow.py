@@ -46,6 +46,14 @@ def test_dry_run_lists_the_jobs_of_each_stage(tmp_path, profile, shards, encoder
     assert jobs["report"] == 1
 
 
+def test_the_slurm_profile_dry_run_lists_the_paper_jobs(tmp_path):
+    profile, paper = str(ROOT / "profiles/slurm"), str(ROOT / "config/paper.yaml")
+    run = _snakemake("--profile", profile, "--configfile", paper, "--dry-run", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    jobs = _job_counts(run.stdout + run.stderr)
+    assert jobs["pretrain"] == ALL_ENCODERS and jobs["rl_stage2"] == 3 * ALL_RL_METHODS
+
+
 def test_one_ablation_is_rerun_through_the_config(tmp_path):
     run = _snakemake("-n", "--cores", "1", "--config", "variants=[VTAO,v5]", "seeds=[0]", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
