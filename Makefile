@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 CORES ?= 2
 CONFIG ?= config/default.yaml
 
-.PHONY: reproduce test lint format bench learnability smoke dry-run clean-venv
+.PHONY: reproduce test lint format bench times learnability smoke dry-run clean-venv
 
 $(STAMP): environment.lock pyproject.toml
 	rm -rf $(VENV)
@@ -47,6 +47,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/retarget_speed.py --out results/benchmarks/retarget_speed.json
 	$(BIN)/python benchmarks/model_speed.py --out results/benchmarks/model_speed.json
 	$(BIN)/python benchmarks/rl_speed.py --config $(CONFIG) --out results/benchmarks/rl_speed.json
+
+times: $(STAMP)   # the workflow's benchmark: files summed per rule
+	$(BIN)/python benchmarks/workflow_summary.py --profile $(notdir $(basename $(CONFIG))) --out results/benchmarks/workflow_$(notdir $(basename $(CONFIG))).json
 
 learnability: $(STAMP)   # about 50 min on 2 cores at the default scale
 	$(BIN)/python benchmarks/learnability.py --config $(CONFIG) --out artifacts/learnability

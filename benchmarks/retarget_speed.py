@@ -22,7 +22,10 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 import numpy as np
+from env_speed import write_atomic  # noqa: E402
 
 from vtao_lib.data.human_hand import HUMAN_JOINT_LIMITS, HandProportions, human_keypoints
 from vtao_lib.data.retarget import Retargeter, suggested_vector_scale, vector_residuals
@@ -111,17 +114,6 @@ def run(frames: int) -> dict:
         },
         "wall_s": round(time.perf_counter() - started, 1),
     }
-
-
-def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # same folder: os.replace stays atomic
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def main(argv: list[str] | None = None) -> int:

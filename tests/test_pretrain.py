@@ -11,10 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from synthetic_data import synthetic_dataset
 
 from vtao_lib import pretrain_figures as pf
 from vtao_lib.config import load_config
-from vtao_lib.data.store import merge_shards, write_shard
 from vtao_lib.models import build_model
 from vtao_lib.pretrain import (
     CHECKPOINT,
@@ -30,7 +30,6 @@ from vtao_lib.pretrain import (
 torch.set_num_threads(1)
 SIZE = 32  # px; patch 16: 4 patches
 LENGTHS = {0: 12, 1: 10, 2: 8, 3: 9}  # trajectory -> frames
-ATTRS = {"config": "dataset: {}", "commit": "test", "created_by": "test", "frame_rate": 30.0}
 LOSS_COLUMNS = ["epoch", "split", "total", *TERMS]
 
 
@@ -47,31 +46,10 @@ def tiny_config(epochs: int = 2, image_size: int = SIZE):
     )
 
 
-def synthetic_demo(trajectory: int, length: int, rng: np.random.Generator) -> dict:
-    t = np.arange(length)[:, None] / 10.0  # [N, 1]
-    state = np.concatenate([[0.0, 0.1, 0.4], [0.1, -0.2, 0.3], [0.06, 0.15, 0.06]]).astype(np.float32)
-    return {
-        "trajectory": trajectory,
-        "bottle_id": trajectory % 2,
-        "rgb": rng.integers(0, 256, (length, SIZE, SIZE, 3), dtype=np.uint8),
-        "tactile": (rng.random((length, 40)) > 0.7).astype(np.uint8),
-        "joint_pos": (0.3 * np.sin(t + np.arange(48) / 7.0)).astype(np.float32),
-        "object_state": (state + 0.01 * np.sin(t + trajectory + np.arange(9))).astype(np.float32),
-        "timestamps": np.arange(length) / 30.0,
-    }
-
-
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     """4 trajectories of 32 px frames, 2 held out."""
-    directory, rng = tmp_path_factory.mktemp("data"), np.random.default_rng(0)
-    shards = [
-        write_shard(
-            directory / f"shard_{i}.h5", [synthetic_demo(t, LENGTHS[t], rng) for t in (i, i + 2)], ATTRS
-        )
-        for i in range(2)
-    ]
-    return merge_shards(shards, directory / "vtao.h5", 0.5, 0, ATTRS)
+    return synthetic_dataset(tmp_path_factory.mktemp("data"), LENGTHS, SIZE)
 
 
 @pytest.fixture(scope="module")

@@ -19,10 +19,10 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
+from synthetic_data import synthetic_dataset
 
 from vtao_lib import rl_figures
 from vtao_lib.config import load_config
-from vtao_lib.data.store import merge_shards, write_shard
 from vtao_lib.experiments import VARIANTS
 from vtao_lib.models import build_model
 from vtao_lib.pretrain import FrozenEncoder, load_encoder, pretrain
@@ -37,7 +37,6 @@ torch.set_num_threads(1)
 SIZE = 32  # px: 4 patches of 16 px
 EMBED_DIM = 32  # smoke profile's encoder width D
 PROPRIO_DIM = 24  # phi's width in these tests (default 64), distinct from D
-ATTRS = {"config": "dataset: {}", "commit": "test", "created_by": "test", "frame_rate": 30.0}
 QUIET = dict(log=lambda _: None)
 
 
@@ -56,29 +55,11 @@ def tiny_config(**rl):
     )
 
 
-def synthetic_demo(trajectory: int, length: int, rng: np.random.Generator) -> dict:
-    t = np.arange(length)[:, None] / 10.0  # [N, 1]
-    state = np.array([0.0, 0.1, 0.4, 0.1, -0.2, 0.3, 0.06, 0.15, 0.06], np.float32)
-    return {
-        "trajectory": trajectory,
-        "bottle_id": trajectory % 2,
-        "rgb": rng.integers(0, 256, (length, SIZE, SIZE, 3), dtype=np.uint8),
-        "tactile": (rng.random((length, 40)) > 0.7).astype(np.uint8),
-        "joint_pos": (0.3 * np.sin(t + np.arange(48) / 7.0)).astype(np.float32),
-        "object_state": (state + 0.01 * np.sin(t + trajectory + np.arange(9))).astype(np.float32),
-        "timestamps": np.arange(length) / 30.0,
-    }
-
-
 @pytest.fixture(scope="module")
 def encoder_path(tmp_path_factory):
     """A VTAO encoder pre-trained by ``pretrain`` on 4 synthetic trajectories (2 held out)."""
-    directory, rng = tmp_path_factory.mktemp("pretrain"), np.random.default_rng(0)
-    shards = [
-        write_shard(directory / f"shard_{i}.h5", [synthetic_demo(t, 8, rng) for t in (i, i + 2)], ATTRS)
-        for i in range(2)
-    ]
-    dataset = merge_shards(shards, directory / "vtao.h5", 0.5, 0, ATTRS)
+    directory = tmp_path_factory.mktemp("pretrain")
+    dataset = synthetic_dataset(directory, dict.fromkeys(range(4), 8), SIZE)
     return pretrain(tiny_config(), "VTAO", dataset, directory / "VTAO", **QUIET)
 
 

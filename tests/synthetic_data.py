@@ -1,0 +1,40 @@
+"""A tiny synthetic VTAO dataset for the tests of pre-training and RL (not a test module)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from vtao_lib.data.store import merge_shards, write_shard
+
+ATTRS = {"config": "dataset: {}", "commit": "test", "created_by": "test", "frame_rate": 30.0}
+
+
+def synthetic_demo(trajectory: int, length: int, size: int, rng: np.random.Generator) -> dict:
+    """One demo of ``length`` frames of ``size`` px: random images, smooth joints and object state."""
+    t = np.arange(length)[:, None] / 10.0  # [N, 1]
+    state = np.array([0.0, 0.1, 0.4, 0.1, -0.2, 0.3, 0.06, 0.15, 0.06], np.float32)
+    return {
+        "trajectory": trajectory,
+        "bottle_id": trajectory % 2,
+        "rgb": rng.integers(0, 256, (length, size, size, 3), dtype=np.uint8),
+        "tactile": (rng.random((length, 40)) > 0.7).astype(np.uint8),
+        "joint_pos": (0.3 * np.sin(t + np.arange(48) / 7.0)).astype(np.float32),
+        "object_state": (state + 0.01 * np.sin(t + trajectory + np.arange(9))).astype(np.float32),
+        "timestamps": np.arange(length) / 30.0,
+    }
+
+
+def synthetic_dataset(directory: Path, lengths: dict[int, int], size: int) -> Path:
+    """4 trajectories (ids 0-3, frames ``lengths[id]``) in two shards, merged with half held out."""
+    rng = np.random.default_rng(0)
+    shards = [
+        write_shard(
+            directory / f"shard_{i}.h5",
+            [synthetic_demo(t, lengths[t], size, rng) for t in (i, i + 2)],
+            ATTRS,
+        )
+        for i in range(2)
+    ]
+    return merge_shards(shards, directory / "vtao.h5", 0.5, 0, ATTRS)
