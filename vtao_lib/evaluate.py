@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from vtao_lib.atomic import write_atomic
 from vtao_lib.config import Config, load_config
 from vtao_lib.experiments import get_variant
 from vtao_lib.rl.curriculum import load_policy, open_encoder
@@ -111,16 +111,14 @@ def evaluate_policy(
 
 def write_rows(rows: list[dict], path: str | Path) -> Path:
     """The rows as a CSV, written to a temporary file and renamed."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", newline="") as f:
+
+    def write(f) -> None:
         writer = csv.DictWriter(f, fieldnames=COLUMNS)
         writer.writeheader()
         for row in rows:
             writer.writerow({k: (int(v) if isinstance(v, (bool, np.bool_)) else v) for k, v in row.items()})
-    os.replace(tmp, path)
-    return path
+
+    return write_atomic(path, write, binary=False)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -8,6 +8,8 @@ from pathlib import Path
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from vtao_lib.atomic import write_atomic
+
 DPI = 100
 
 
@@ -20,14 +22,5 @@ def new_figure(px: tuple[int, int]) -> Figure:
 
 def save_png(fig: Figure, path: str | os.PathLike) -> Path:
     """Write ``fig`` to ``path`` atomically, without the "Software" text chunk; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # same folder: os.replace stays atomic
-    try:
-        with open(tmp, "wb") as f:  # created with the umask's permissions, unlike mkstemp's 0600
-            fig.savefig(f, format="png", dpi=DPI, metadata={"Software": None})
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    # open() creates the file with the umask's permissions, unlike mkstemp's 0600
+    return write_atomic(path, lambda f: fig.savefig(f, format="png", dpi=DPI, metadata={"Software": None}))

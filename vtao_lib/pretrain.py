@@ -25,10 +25,8 @@ from __future__ import annotations
 
 import argparse
 import csv
-import io
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -40,6 +38,7 @@ from torch import Tensor, nn
 from torch.utils.data import DataLoader, Subset
 from tqdm import tqdm
 
+from vtao_lib.atomic import write_atomic
 from vtao_lib.config import (
     Config,
     LossConfig,
@@ -161,19 +160,6 @@ def loss_row(epoch: int, split: str, means: dict[str, float], frames: int, secon
 
 
 # ----- files --------------------------------------------------------------------------------------------
-def write_atomic(path: Path, write: Callable[[io.IOBase], None], binary: bool = True) -> Path:
-    """``write(file)`` into a temporary file beside ``path``, then ``os.replace`` it onto ``path``."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb" if binary else "w", newline=None if binary else "") as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
 def write_losses(path: Path, rows: list[dict]) -> None:
     def write(f):
         writer = csv.DictWriter(f, CSV_COLUMNS)

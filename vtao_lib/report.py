@@ -39,7 +39,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -48,6 +48,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from PIL import Image
 
+from vtao_lib.atomic import write_atomic
 from vtao_lib.experiments import TABLE1_METHODS, TABLE2_METHODS, get_variant, table2_row
 from vtao_lib.figures import DPI, new_figure
 
@@ -338,22 +339,8 @@ def _footer(provenance: Mapping, sidecar: str) -> str:
     )
 
 
-def _write_atomic(path: Path, write: Callable) -> Path:
-    """``write(binary file)`` into a temporary file beside ``path``, then ``os.replace`` it onto ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
 def _write_text(path: Path, text: str) -> Path:
-    return _write_atomic(path, lambda f: f.write(text.encode("utf-8")))
+    return write_atomic(path, lambda f: f.write(text.encode("utf-8")))
 
 
 def write_table(
@@ -384,7 +371,7 @@ def save_figure(fig: Figure, path: str | os.PathLike, title: str, provenance: Ma
     """Write ``fig`` as a PNG atomically with the text chunks Title and Description (the provenance as
     sorted ASCII JSON) and no Software chunk, so equal figures and provenance give equal bytes."""
     metadata = {"Software": None, "Title": title, "Description": json.dumps(provenance, sort_keys=True)}
-    return _write_atomic(Path(path), lambda f: fig.savefig(f, format="png", dpi=DPI, metadata=metadata))
+    return write_atomic(Path(path), lambda f: fig.savefig(f, format="png", dpi=DPI, metadata=metadata))
 
 
 def png_provenance(path: str | os.PathLike) -> dict:

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
+from vtao_lib.atomic import write_atomic
 from vtao_lib.config import Config, load_config
 from vtao_lib.data.capture import capture_shard
 from vtao_lib.data.process import process_paths
@@ -38,10 +38,7 @@ def _log(message: str) -> None:
 
 
 def _write_json_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    os.replace(tmp, path)
+    write_atomic(path, lambda f: f.write(json.dumps(data, indent=1) + "\n"), binary=False)
 
 
 def capture(cfg: Config, shard: int, raw_root: Path, manifest: Path) -> None:

@@ -30,7 +30,6 @@ the final name is always whole; ``list_raw_trajectories`` skips ``*.tmp`` leftov
 """
 
 import json
-import os
 import re
 import shutil
 import zipfile
@@ -41,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from vtao_lib.assets.hand_model import KEYPOINT_NAMES, TACTILE_SENSORS
+from vtao_lib.atomic import write_atomic
 
 # Module import, not ``from ... import``: sync imports this module too.
 from vtao_lib.data import sync
@@ -263,10 +263,7 @@ def _json_default(value):
 
 def _write_file_atomic(path: Path, data_writer) -> None:
     """data_writer(binary file) writes path's contents into a temporary sibling that is then renamed."""
-    partial = path.with_name(path.name + ".partial")
-    with open(partial, "wb") as f:
-        data_writer(f)
-    os.replace(partial, path)
+    write_atomic(path, data_writer)
 
 
 def write_raw_trajectory(root: str | Path, traj: RawTrajectory, overwrite: bool = False) -> Path:

@@ -15,12 +15,13 @@ attrs ``trajectory``, ``bottle_id``, ``num_samples`` (+ the caller's extra scala
 Shards (``write_shard``) have no masks; ``merge_shards`` joins them and draws the split.
 """
 
-import os
 import re
 from pathlib import Path
 
 import h5py
 import numpy as np
+
+from vtao_lib.atomic import replacing
 
 SCHEMA = "vtao-dataset"
 SCHEMA_VERSION = 1
@@ -191,17 +192,10 @@ def _write_demo(data: h5py.Group, demo: dict) -> int:
 
 
 def _write_atomic(path: Path, fill) -> Path:
-    """fill(h5py.File) writes ``<path>.tmp``, which is checked and renamed to path."""
-    path = Path(path)
-    partial = path.with_name(path.name + ".tmp")
-    try:
-        with h5py.File(partial, "w") as h5:
-            fill(h5)
-        os.replace(partial, path)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
-    return path
+    """fill(h5py.File) writes a temporary file beside path, which is renamed onto path."""
+    with replacing(path) as tmp, h5py.File(tmp, "w") as h5:
+        fill(h5)
+    return Path(path)
 
 
 def write_shard(path: str | Path, demos: list[dict], attrs: dict) -> Path:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from vtao_lib.pretrain import write_atomic
+from vtao_lib.atomic import write_atomic
 from vtao_lib.rl.episode_stats import window_means
 
 TERM_PREFIX = "reward_"  # column of the mean of one reward term, e.g. reward_right_angle

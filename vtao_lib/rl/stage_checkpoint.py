@@ -16,7 +16,7 @@ from pathlib import Path
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
-from vtao_lib.pretrain import write_atomic
+from vtao_lib.atomic import write_atomic
 
 STATE = "state.json"
 CHECKPOINTS = "checkpoints"

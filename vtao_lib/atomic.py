@@ -1,0 +1,31 @@
+"""Atomic writes: a file is written beside its destination and renamed onto it, so a reader (or a rerun
+after an interruption) sees the old file or the whole new one, never half of one."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO
+
+
+@contextmanager
+def replacing(path: str | os.PathLike) -> Iterator[Path]:
+    """A temporary path beside ``path``: renamed onto ``path`` when the block ends, removed on an error."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # same folder: os.replace stays atomic
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_atomic(path: str | os.PathLike, write: Callable[[IO], object], binary: bool = True) -> Path:
+    """``write(file)`` fills a temporary file (binary, or text with newlines as written) renamed onto path."""
+    with replacing(path) as tmp, open(tmp, "wb" if binary else "w", newline=None if binary else "") as f:
+        write(f)
+    return Path(path)
