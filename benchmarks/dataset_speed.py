@@ -12,7 +12,6 @@ Usage: ``python benchmarks/dataset_speed.py [--config config/default.yaml] [--tr
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import sys
@@ -21,7 +20,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from env_speed import machine_info, write_atomic  # noqa: E402
+from bench_common import emit_json  # noqa: E402
+from env_speed import machine_info  # noqa: E402
 
 from vtao_lib.config import load_config  # noqa: E402
 from vtao_lib.data import capture as capture_module  # noqa: E402
@@ -101,10 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here (atomically)")
     args = parser.parse_args(argv)
     result = run(args.config, args.trajectories, args.cores)
-    text = json.dumps(result, indent=2) + "\n"
-    sys.stdout.write(text)
-    if args.out is not None:
-        write_atomic(args.out, text)
+    emit_json(result, args.out)
     return 0
 
 

@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import functools
 import importlib.metadata
-import json
 import os
 import platform
 import statistics
@@ -39,6 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_common import check_target, emit_json
 
 REPEATS = 3
 RGB_SIZES = (64, 96, 224)
@@ -186,12 +186,6 @@ def _summary(values: list[float]) -> dict:
     return {"median": round(statistics.median(values), 4), "repeats": [round(v, 4) for v in values]}
 
 
-def _target(name: str, value: float) -> dict:
-    op, threshold = TARGETS[name]
-    met = value >= threshold if op == ">=" else value <= threshold
-    return {"value": value, "target": f"{op} {threshold:g}", "met": bool(met)}
-
-
 def machine_info() -> dict:
     return {
         "nproc": len(os.sched_getaffinity(0)),
@@ -216,13 +210,17 @@ def run(config_path: str, steps: int) -> dict:
     single = single_process(config_path, steps)
     two = workers(config_path, steps)
     targets = {
-        "no_rgb_steps_per_s": _target("no_rgb_steps_per_s", single["no_rgb"]["env_steps_per_s"]["median"]),
-        "rgb_96_steps_per_s": _target("rgb_96_steps_per_s", single["rgb_96"]["env_steps_per_s"]["median"]),
+        "no_rgb_steps_per_s": check_target(
+            TARGETS, "no_rgb_steps_per_s", single["no_rgb"]["env_steps_per_s"]["median"]
+        ),
+        "rgb_96_steps_per_s": check_target(
+            TARGETS, "rgb_96_steps_per_s", single["rgb_96"]["env_steps_per_s"]["median"]
+        ),
         **{
-            f"overhead_{name}": _target("overhead", case["overhead"]["median"])
+            f"overhead_{name}": check_target(TARGETS, "overhead", case["overhead"]["median"])
             for name, case in single.items()
         },
-        "two_worker_ratio": _target("two_worker_ratio", two["ratio"]["median"]),
+        "two_worker_ratio": check_target(TARGETS, "two_worker_ratio", two["ratio"]["median"]),
     }
     return {
         "benchmark": "env_speed",
@@ -249,17 +247,6 @@ def run(config_path: str, steps: int) -> dict:
     }
 
 
-def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # same folder: os.replace stays atomic
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", default="config/default.yaml", help="YAML profile (default: %(default)s)")
@@ -278,10 +265,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()
         os.dup2(json_fd, 1)
         os.close(json_fd)
-    text = json.dumps(result, indent=2) + "\n"
-    if args.out is not None:
-        write_atomic(args.out, text)
-    sys.stdout.write(text)
+    emit_json(result, args.out)
     return 0
 
 

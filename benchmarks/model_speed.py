@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import platform
 import statistics
@@ -32,7 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import torch
-from env_speed import write_atomic  # noqa: E402
+from bench_common import check_target, emit_json  # noqa: E402
 from torch.utils.flop_counter import FlopCounterMode
 
 from vtao_lib.config import load_config
@@ -145,12 +144,6 @@ def measure_profile(config_path: str, variant: str, threads: list[int], repeats:
     }
 
 
-def _target(name: str, value: float) -> dict:
-    op, threshold = TARGETS[name]
-    met = value >= threshold if op == ">=" else value <= threshold
-    return {"value": value, "target": f"{op} {threshold:g}", "met": bool(met)}
-
-
 def machine_info() -> dict:
     return {
         "nproc": len(os.sched_getaffinity(0)),
@@ -167,8 +160,8 @@ def run(variant: str, threads: list[int], repeats: int) -> dict:
     profiles = {name: measure_profile(path, variant, threads, repeats) for name, path in PROFILES.items()}
     default = profiles["default"]["threads"]
     targets = {
-        f"default_inference_frames_per_s_threads_{n}": _target(
-            "default_inference_frames_per_s", default[str(n)]["inference_frames_per_s"]["median"]
+        f"default_inference_frames_per_s_threads_{n}": check_target(
+            TARGETS, "default_inference_frames_per_s", default[str(n)]["inference_frames_per_s"]["median"]
         )
         for n in threads
     }
@@ -198,10 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.repeats < 1 or min(args.threads) < 1:
         parser.error("--repeats and --threads: expected positive numbers")
-    text = json.dumps(run(args.variant, args.threads, args.repeats), indent=2) + "\n"
-    if args.out is not None:
-        write_atomic(args.out, text)
-    sys.stdout.write(text)
+    emit_json(run(args.variant, args.threads, args.repeats), args.out)
     return 0
 
 

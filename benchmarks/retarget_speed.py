@@ -15,7 +15,6 @@ Usage: ``python benchmarks/retarget_speed.py [--frames 300] [--out FILE]``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
@@ -25,7 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
-from env_speed import write_atomic  # noqa: E402
+from bench_common import emit_json  # noqa: E402
 
 from vtao_lib.data.human_hand import HUMAN_JOINT_LIMITS, HandProportions, human_keypoints
 from vtao_lib.data.retarget import Retargeter, suggested_vector_scale, vector_residuals
@@ -123,10 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.frames < 1:
         parser.error(f"--frames: expected a positive number, got {args.frames}")
-    text = json.dumps(run(args.frames), indent=2) + "\n"
-    if args.out is not None:
-        write_atomic(args.out, text)
-    sys.stdout.write(text)
+    emit_json(run(args.frames), args.out)
     return 0
 
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import statistics
 import sys
@@ -34,7 +33,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import torch  # noqa: E402
-from env_speed import machine_info, write_atomic  # noqa: E402
+from bench_common import check_target, emit_json  # noqa: E402
+from env_speed import machine_info  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
 from vtao_lib.config import Config, load_config  # noqa: E402
@@ -103,12 +103,6 @@ def _summary(values: list[float]) -> dict:
     return {"median": round(statistics.median(values), 4), "repeats": [round(v, 4) for v in values]}
 
 
-def _target(name: str, value: float) -> dict:
-    op, threshold = TARGETS[name]
-    met = value >= threshold if op == ">=" else value <= threshold
-    return {"value": value, "target": f"{op} {threshold:g}", "met": bool(met)}
-
-
 def run(config_path: str, iterations: int) -> dict:
     cfg = load_config(config_path)
     if cfg.rl.threads:
@@ -126,9 +120,11 @@ def run(config_path: str, iterations: int) -> dict:
         for v in ("VTAO", "Base")
     }
     targets = {
-        "two_worker_ratio": _target("two_worker_ratio", round(ratios["VTAO"], 4)),
+        "two_worker_ratio": check_target(TARGETS, "two_worker_ratio", round(ratios["VTAO"], 4)),
         **{
-            f"encoder_share_{n}": _target("encoder_share", cases[f"VTAO_{n}"]["encoder_share"]["median"])
+            f"encoder_share_{n}": check_target(
+                TARGETS, "encoder_share", cases[f"VTAO_{n}"]["encoder_share"]["median"]
+            )
             for n in (1, 2)
         },
     }
@@ -176,10 +172,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()
         os.dup2(json_fd, 1)
         os.close(json_fd)
-    text = json.dumps(result, indent=2) + "\n"
-    if args.out is not None:
-        write_atomic(args.out, text)
-    sys.stdout.write(text)
+    emit_json(result, args.out)
     return 0
 
 

@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import sys
 from collections import defaultdict
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from env_speed import write_atomic  # noqa: E402
+from bench_common import emit_json, write_text  # noqa: E402
 
 RUNS = Path(__file__).resolve().parent / "runs"
 TARGET_HOURS = {"default": 2.0, "smoke": 10 / 60}
@@ -70,11 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON (and a .md) here")
     args = parser.parse_args(argv)
     summary = summarise(args.profile, args.cores)
-    text = json.dumps(summary, indent=2) + "\n"
-    sys.stdout.write(text)
+    emit_json(summary, args.out)
     if args.out is not None:
-        write_atomic(args.out, text)
-        write_atomic(args.out.with_suffix(".md"), markdown(summary))
+        write_text(args.out.with_suffix(".md"), markdown(summary))
     return 0
 
 
