@@ -1,4 +1,7 @@
-"""Environment speed: steps/s of ``BimanualBottleCapEnv`` without and with rgb, its overhead, two workers.
+"""Environment speed of both physics backends side by side: steps/s without and with rgb, overhead, workers.
+
+Each backend (``env.backend``: pybullet, mujoco) is measured in the same run, one after the other, with the
+same actions; ``mujoco_over_pybullet`` gives the ratios.
 
 Prints one JSON object to stdout (anything PyBullet prints goes to stderr) and, with ``--out``, also
 writes it atomically. Every measurement is repeated ``REPEATS`` times and reported as the median with the
@@ -7,12 +10,13 @@ repeats beside it.
 * ``env``: control steps/s of one env in this process, random actions in [-1, 1] from a seeded numpy
   Generator, episodes reset as needed (resets are timed too); without rgb (tactile, joint_pos, joint_vel,
   object_state) and with rgb at each of ``RGB_SIZES`` px.
-* ``raw``: the same number of control steps done on the same scene as only ``p.stepSimulation`` x
-  substeps (plus one ``env.camera.render`` per step with rgb). ``overhead = env_time / raw_time - 1`` is
-  what the env adds over the physics and the renderer. The raw scene gets no actions, so its hands hold
-  their reset pose while the env's move (more contacts, costlier physics): this overhead also counts
-  the physics of moving hands. The env and raw runs of one repeat follow each other, so a load change on
-  the machine hits both; the reported overhead is the median of the per-repeat overheads.
+* ``raw``: the same number of control steps done on the same scene as bare physics substeps
+  (``scene.step_physics``: ``p.stepSimulation`` or ``mj_step``), plus one render per step with rgb.
+  ``overhead = env_time / raw_time - 1`` is what the env adds over the physics and the renderer. The raw
+  scene gets no actions, so its hands hold their reset pose while the env's move (more contacts, costlier
+  physics): this overhead also counts the physics of moving hands. The env and raw runs of one repeat follow
+  each other, so a load change on the machine hits both; the reported overhead is the median of the per-
+  repeat overheads.
 * ``raw_actuated`` (diagnostic, no target): the raw loop with the env's own actions replayed through
   ``env.scene.apply_action`` and the env's resets, i.e. the same physics trajectory as the env run;
   ``overhead_vs_actuated`` is then only the env's measurements (per-substep contacts and honesty),
@@ -44,19 +48,40 @@ REPEATS = 3
 RGB_SIZES = (64, 96, 224)
 NO_RGB_KEYS = ("tactile", "joint_pos", "joint_vel", "object_state")
 SEED = 0
-TARGETS = {  # name -> (comparison, threshold)
-    "no_rgb_steps_per_s": (">=", 150.0),
-    "rgb_96_steps_per_s": (">=", 100.0),
-    "overhead": ("<=", 0.15),
-    "two_worker_ratio": (">=", 1.6),
+BACKENDS = ("pybullet", "mujoco")
+TARGETS = {  # backend -> name -> (comparison, threshold)
+    "pybullet": {
+        "no_rgb_steps_per_s": (">=", 150.0),
+        "rgb_96_steps_per_s": (">=", 100.0),
+        "overhead": ("<=", 0.15),
+        "two_worker_ratio": (">=", 1.6),
+    },
+    "mujoco": {
+        "no_rgb_steps_per_s": (">=", 400.0),
+        "rgb_96_steps_per_s": (">=", 150.0),
+        "overhead": ("<=", 0.15),
+        "two_worker_ratio": (">=", 1.7),
+        "no_rgb_over_pybullet": (">=", 3.0),
+    },
 }
 
 
-def make_env(config_path: str, obs_keys: tuple[str, ...], image_size: int | None = None):
+def backend_config(config_path: str, backend: str):
+    """The profile with ``env.backend`` set."""
+    import dataclasses
+
+    from vtao_lib.config import load_config
+
+    cfg = load_config(config_path)
+    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, backend=backend))
+
+
+def make_env(config_path: str, backend: str, obs_keys: tuple[str, ...], image_size: int | None = None):
     """A stage-1 env on every seen bottle; a module-level function so that workers can unpickle it."""
     from vtao_lib.sim.env import BimanualBottleCapEnv
 
-    return BimanualBottleCapEnv(stage=1, obs_keys=obs_keys, image_size=image_size, config=config_path)
+    cfg = backend_config(config_path, backend)
+    return BimanualBottleCapEnv(stage=1, obs_keys=obs_keys, image_size=image_size, config=cfg)
 
 
 def random_actions(steps: int, seed: int) -> np.ndarray:
@@ -77,17 +102,14 @@ def time_env(env, actions: np.ndarray, seed: int) -> tuple[float, float]:
 
 def time_raw_actuated(env, actions: np.ndarray, image_size: int | None, seed: int) -> float:
     """Seconds for the env's physics trajectory without its measurements: actions, substeps, render."""
-    import pybullet as p
-
     env.reset(seed=seed)
-    scene, client, substeps = env.scene, env.scene.client, env.scene.substeps
+    scene, substeps = env.scene, env.scene.substeps
     start, t = time.perf_counter(), 0
     for action in actions:
         scene.apply_action(np.asarray(action, dtype=np.float64))
-        for _ in range(substeps):
-            p.stepSimulation(physicsClientId=client)
+        scene.step_physics(substeps)
         if image_size is not None:
-            env.camera.render(image_size, client)
+            scene.render(env.camera, image_size)
         t += 1
         if t >= env.episode_length:  # the env's truncation (stage 1 ends no other way on finite physics)
             env.reset()
@@ -97,26 +119,23 @@ def time_raw_actuated(env, actions: np.ndarray, image_size: int | None, seed: in
 
 def time_raw(env, steps: int, image_size: int | None, seed: int) -> float:
     """Seconds for ``steps`` control steps of bare physics (+ one render each) on the env's scene."""
-    import pybullet as p
-
     env.reset(seed=seed)
-    client, substeps = env.scene.client, env.scene.substeps
+    scene, substeps = env.scene, env.scene.substeps
     start = time.perf_counter()
     for _ in range(steps):
-        for _ in range(substeps):
-            p.stepSimulation(physicsClientId=client)
+        scene.step_physics(substeps)
         if image_size is not None:
-            env.camera.render(image_size, client)
+            scene.render(env.camera, image_size)
     return time.perf_counter() - start
 
 
-def single_process(config_path: str, steps: int) -> dict:
+def single_process(config_path: str, backend: str, steps: int) -> dict:
     """Env and raw steps/s and the overhead for the no-rgb case and each rgb size."""
     cases = {"no_rgb": (NO_RGB_KEYS, None)}
     cases.update({f"rgb_{s}": (("rgb", *NO_RGB_KEYS), s) for s in RGB_SIZES})
     out = {}
     for name, (keys, size) in cases.items():
-        env = make_env(config_path, keys, size)
+        env = make_env(config_path, backend, keys, size)
         m: dict[str, list[float]] = {k: [] for k in ("env", "cpu", "raw", "act", "overhead", "over_act")}
         for r in range(REPEATS):
             actions = random_actions(steps, SEED + r)
@@ -152,11 +171,11 @@ def vec_steps_per_s(vec, steps: int, rng: np.random.Generator) -> float:
     return vec.num_envs * steps / (time.perf_counter() - start)
 
 
-def workers(config_path: str, steps: int) -> dict:
+def workers(config_path: str, backend: str, steps: int) -> dict:
     """SubprocVecEnv(2) against DummyVecEnv(1), no rgb; the ratio is the median of per-repeat ratios."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    factory = functools.partial(make_env, config_path, NO_RGB_KEYS, None)
+    factory = functools.partial(make_env, config_path, backend, NO_RGB_KEYS, None)
     one = DummyVecEnv([factory])
     two = SubprocVecEnv([factory, factory])
     one.seed(SEED)
@@ -193,6 +212,7 @@ def machine_info() -> dict:
         "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()],
         "python": platform.python_version(),
         "pybullet": importlib.metadata.version("pybullet"),
+        "mujoco": importlib.metadata.version("mujoco"),
         "numpy": np.__version__,
         "stable_baselines3": importlib.metadata.version("stable-baselines3"),
         "platform": platform.platform(),
@@ -200,27 +220,68 @@ def machine_info() -> dict:
     }
 
 
+def physics_settings(cfg) -> dict:
+    """The stepping settings of the profile's backend."""
+    phys = cfg.env.physics
+    hz = cfg.env.mujoco.physics_hz if cfg.env.backend == "mujoco" else phys.physics_hz
+    return {
+        "physics_hz": hz,
+        "control_hz": phys.control_hz,
+        "substeps": hz // phys.control_hz,
+        "episode_length": cfg.env.episode_length,
+    }
+
+
+def measure_backend(config_path: str, backend: str, steps: int) -> dict:
+    single = single_process(config_path, backend, steps)
+    return {
+        "physics": physics_settings(backend_config(config_path, backend)),
+        "single_process": single,
+        "workers": workers(config_path, backend, steps),
+    }
+
+
+def backend_targets(backend: str, result: dict, pybullet: dict | None) -> dict:
+    targets, single = TARGETS[backend], result["single_process"]
+    speed = {name: case["env_steps_per_s"]["median"] for name, case in single.items()}
+    checks = {
+        "no_rgb_steps_per_s": check_target(targets, "no_rgb_steps_per_s", speed["no_rgb"]),
+        "rgb_96_steps_per_s": check_target(targets, "rgb_96_steps_per_s", speed["rgb_96"]),
+        **{
+            f"overhead_{name}": check_target(targets, "overhead", case["overhead"]["median"])
+            for name, case in single.items()
+        },
+        "two_worker_ratio": check_target(targets, "two_worker_ratio", result["workers"]["ratio"]["median"]),
+    }
+    if pybullet is not None:
+        ratio = (
+            single["no_rgb"]["env_steps_per_s"]["median"]
+            / pybullet["single_process"]["no_rgb"]["env_steps_per_s"]["median"]
+        )
+        checks["no_rgb_over_pybullet"] = check_target(targets, "no_rgb_over_pybullet", ratio)
+    return checks
+
+
 def run(config_path: str, steps: int) -> dict:
     from vtao_lib.config import load_config
 
     cfg = load_config(config_path)
-    phys = cfg.env.physics
     started = time.perf_counter()
     machine = machine_info()
-    single = single_process(config_path, steps)
-    two = workers(config_path, steps)
+    results = {backend: measure_backend(config_path, backend, steps) for backend in BACKENDS}
     targets = {
-        "no_rgb_steps_per_s": check_target(
-            TARGETS, "no_rgb_steps_per_s", single["no_rgb"]["env_steps_per_s"]["median"]
-        ),
-        "rgb_96_steps_per_s": check_target(
-            TARGETS, "rgb_96_steps_per_s", single["rgb_96"]["env_steps_per_s"]["median"]
-        ),
-        **{
-            f"overhead_{name}": check_target(TARGETS, "overhead", case["overhead"]["median"])
-            for name, case in single.items()
-        },
-        "two_worker_ratio": check_target(TARGETS, "two_worker_ratio", two["ratio"]["median"]),
+        backend: backend_targets(
+            backend, results[backend], None if backend == "pybullet" else results["pybullet"]
+        )
+        for backend in BACKENDS
+    }
+    ratios = {
+        name: round(
+            results["mujoco"]["single_process"][name]["env_steps_per_s"]["median"]
+            / results["pybullet"]["single_process"][name]["env_steps_per_s"]["median"],
+            3,
+        )
+        for name in results["pybullet"]["single_process"]
     }
     return {
         "benchmark": "env_speed",
@@ -231,17 +292,10 @@ def run(config_path: str, steps: int) -> dict:
         "repeats": REPEATS,
         "seed": SEED,
         "machine": machine,
-        "physics": {
-            "physics_hz": phys.physics_hz,
-            "control_hz": phys.control_hz,
-            "substeps": phys.physics_hz // phys.control_hz,
-            "solver_iterations": phys.solver_iterations,
-            "episode_length": cfg.env.episode_length,
-        },
-        "single_process": single,
-        "workers": two,
+        "backends": results,
+        "mujoco_over_pybullet": ratios,
         "targets": targets,
-        "all_met": all(t["met"] for t in targets.values()),
+        "all_met": {backend: all(t["met"] for t in checks.values()) for backend, checks in targets.items()},
         "load_average_after": [round(x, 2) for x in os.getloadavg()],
         "wall_s": round(time.perf_counter() - started, 1),
     }

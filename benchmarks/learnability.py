@@ -27,7 +27,13 @@ from stable_baselines3.common.vec_env import VecNormalize
 from vtao_lib.config import load_config, to_dict
 from vtao_lib.rl.curves import frame_strip, plot_training_curves
 from vtao_lib.rl.episode_stats import EpisodeStatsCallback, append_csv_row, window_means
-from vtao_lib.rl.privileged import evaluate, make_ppo, make_vec_env, rollout_frames, with_substeps_scaled
+from vtao_lib.rl.privileged import (
+    evaluate,
+    make_learner,
+    make_vec_env,
+    rollout_frames,
+    with_substeps_scaled,
+)
 
 TARGETS = {
     "stage1_honest_success_min": 0.30,
@@ -92,7 +98,7 @@ def train_stage(cfg, stage: int, out: Path, init_from: Path | None, seed: int):
         model = PPO.load(str(init_from), env=norm, device="cpu")
     else:
         norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
-        model = make_ppo(norm, lc, seed)
+        model = make_learner(norm, lc, seed)
     stats = EpisodeStatsCallback(out / "curve.csv", stage)
     evals = PeriodicEval(cfg, stage, lc.eval_every, lc.eval_episodes, seed=10_000 + 1000 * stage)
     start = time.perf_counter()

@@ -6,6 +6,7 @@ seed: 0
 device: auto
 
 env:
+  backend: pybullet             # or mujoco (README "Physics backends")
   episode_length: 100          # control steps (6.7 s at 15 Hz)
   image_size: 96               # px; the paper uses 224 (paper.yaml)
   tactile_threshold: 0.05      # N; a sensor reads 1 above it (sim analogue of the glove's 0.4 V)
@@ -36,6 +37,21 @@ env:
     cap_contact_stiffness: 6000.0  # N/m: a compliant grip surface (20 N at 3.3 mm)
     cap_contact_damping: 40.0  # N·s/m
     bottle_mass: 0.3           # kg
+  mujoco:                      # only read by the MuJoCo backend (README "MuJoCo backend")
+    physics_hz: 960            # at 480 Hz random actions pressed 6.1 mm into the cap, at 960 Hz 1.5 mm
+    integrator: implicitfast
+    cone: elliptic
+    condim: 4                  # torsional friction: a pad pressing on the cap resists spinning under it
+    impratio: 10.0
+    solver_iterations: 50
+    noslip_iterations: 0
+    contact_solref: [0.002, 1.0]   # stiff (2 timesteps); (0.004, 1) at 480 Hz let 6.1 mm through
+    contact_solimp: [0.95, 0.99, 0.001]
+    torsional_friction: 0.005
+    cap_friction_solref: [0.002, 1.0]   # stiff Coulomb friction: 0.03 N·m creeps the 0.05 N·m cap 0.007 rad/s
+    cap_friction_solimp: [0.999, 0.9999, 0.001]  # (0.005, 1), (0.995, 0.999): 0.085 rad/s
+    position_kp: 20.0          # N·m/rad: the finger motor saturates 0.02 rad off its target
+    motor_damping: 1.0         # joint damping d = force / finger_max_speed: full torque reaches 4 rad/s
   reward:
     alpha1: -5.0
     alpha2: 0.05
@@ -55,6 +71,11 @@ env:
     max_contact_force: 20.0
     slip_tolerance: 1.0
     max_hand_joint_speed: 8.0  # rad/s: twice the motors' speed limit
+  training_signal:             # honesty-aware training, off by default (README "Learnability study")
+    terminate_on_break: false
+    pay_explained_only: false
+    break_unexplained_share: 0.5
+    break_min_rotation: 0.01   # rad per control step (0.15 rad/s at 15 Hz)
 
 bottles:
   seed: 2025
@@ -63,6 +84,7 @@ bottles:
   unseen: [10, 11, 12, 13, 14]
 
 learnability:
+  algorithm: ppo
   stage1_timesteps: 150000
   stage2_timesteps: 100000
   n_envs: 2
@@ -77,6 +99,8 @@ learnability:
   log_std_init: -0.5
   eval_episodes: 10
   eval_every: 30000
+  buffer_size: 300000
+  learning_starts: 5000
 
 task_figures:
   image_sizes: [224, 96]

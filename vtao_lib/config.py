@@ -64,6 +64,26 @@ class PhysicsConfig:
 
 
 @dataclass(frozen=True)
+class MujocoConfig:
+    """Contact and solver settings of the MuJoCo backend (README "MuJoCo backend" has the measurements)."""
+
+    physics_hz: int = _f(lo=60, hi=8000, doc="MuJoCo steps per second; a multiple of env.physics.control_hz")
+    integrator: str = _f(choices=("implicitfast", "implicit", "Euler", "RK4"), doc="MuJoCo integrator")
+    cone: str = _f(choices=("elliptic", "pyramidal"), doc="friction cone")
+    condim: int = _f(choices=(1, 3, 4, 6), doc="contact dimensionality of hand geoms (4: torsional friction)")
+    impratio: float = _f(lo=1.0, hi=100.0, doc="frictional-to-normal constraint impedance ratio")
+    solver_iterations: int = _f(lo=1, hi=1000, doc="constraint solver iterations")
+    noslip_iterations: int = _f(lo=0, hi=100, doc="no-slip solver iterations (0: off)")
+    contact_solref: list = _f(doc="(timeconst s, dampratio) of hand-object contacts")
+    contact_solimp: list = _f(doc="(dmin, dmax, width m) impedance of hand-object contacts")
+    torsional_friction: float = _f(lo=0.0, hi=0.1, doc="torsional friction coefficient, m (condim >= 4)")
+    cap_friction_solref: list = _f(doc="(timeconst s, dampratio) of the cap hinge's frictionloss")
+    cap_friction_solimp: list = _f(doc="(dmin, dmax, width) of the cap hinge's frictionloss")
+    position_kp: float = _f(lo=0.1, doc="hand position actuators: N·m/rad of the finger motors")
+    motor_damping: float = _f(lo=0.0, doc="s: joint damping = motor force limit x this / finger_max_speed")
+
+
+@dataclass(frozen=True)
 class RewardConfig:
     """Stage-specific reward coefficients (paper, Method C) and the bound on the cap speed term."""
 
@@ -95,9 +115,24 @@ class HonestyConfig:
 
 
 @dataclass(frozen=True)
+class TrainingSignalConfig:
+    """Honesty-aware training (a documented deviation, training envs only; evaluation never uses it)."""
+
+    terminate_on_break: bool = _f(doc="end a training episode at a step that breaks the honesty limits")
+    pay_explained_only: bool = _f(doc="pay the angle and speed terms on the explained rotation only")
+    break_unexplained_share: float = _f(
+        lo=0.0,
+        hi=1.0,
+        doc="a step breaks the limits when more than this share of its rotation is unexplained",
+    )
+    break_min_rotation: float = _f(lo=0.0, doc="rad; smaller step rotations are never judged unexplained")
+
+
+@dataclass(frozen=True)
 class EnvConfig:
     """The bimanual bottle-cap gymnasium environment."""
 
+    backend: str = _f(choices=("pybullet", "mujoco"), doc="physics engine of the task (sim/backend.py)")
     episode_length: int = _f(lo=1, hi=100000, doc="control steps per episode before truncation")
     image_size: int = _f(lo=16, hi=1024, doc="rgb observation side, px")
     tactile_threshold: float = _f(lo=0.0, doc="normal force above which a sensor reads 1, N")
@@ -106,8 +141,10 @@ class EnvConfig:
     fall_tilt: float = _f(lo=0.05, hi=3.2, doc="stage 2 terminates when the bottle tilts beyond, rad")
     fall_distance: float = _f(lo=0.01, hi=2.0, doc="stage 2 terminates when the bottle moves farther, m")
     physics: PhysicsConfig
+    mujoco: MujocoConfig
     reward: RewardConfig
     honesty: HonestyConfig
+    training_signal: TrainingSignalConfig
 
 
 @dataclass(frozen=True)
@@ -122,8 +159,9 @@ class BottlesConfig:
 
 @dataclass(frozen=True)
 class LearnabilityConfig:
-    """Privileged-state PPO run that settles whether the task is learnable (benchmarks/learnability.py)."""
+    """Privileged-state learner that settles whether the task is learnable (benchmarks/learnability.py)."""
 
+    algorithm: str = _f(choices=("ppo", "sac"), doc="stable-baselines3 learner")
     stage1_timesteps: int = _f(lo=64, doc="environment steps of stage 1")
     stage2_timesteps: int = _f(lo=0, doc="environment steps of stage 2, from the stage-1 weights")
     n_envs: int = _f(lo=1, hi=256, doc="subprocess workers")
@@ -138,6 +176,8 @@ class LearnabilityConfig:
     log_std_init: float = _f(doc="initial log std of the Gaussian policy")
     eval_episodes: int = _f(lo=1, doc="episodes of each evaluation along training")
     eval_every: int = _f(lo=64, doc="environment steps between evaluations")
+    buffer_size: int = _f(lo=64, doc="SAC replay buffer size, transitions")
+    learning_starts: int = _f(lo=0, doc="SAC random-action steps before the first update")
 
 
 @dataclass(frozen=True)
@@ -399,11 +439,22 @@ def load_config(path: str | Path | None = None) -> Config:
 
 def _check_consistency(cfg: Config) -> None:
     phys = cfg.env.physics
-    if phys.physics_hz % phys.control_hz:
-        raise ConfigError(
-            f"config key 'env.physics.physics_hz': expected a multiple of env.physics.control_hz "
-            f"({phys.control_hz}), got {phys.physics_hz}"
-        )
+    for key, hz in (
+        ("env.physics.physics_hz", phys.physics_hz),
+        ("env.mujoco.physics_hz", cfg.env.mujoco.physics_hz),
+    ):
+        if hz % phys.control_hz:
+            raise ConfigError(
+                f"config key '{key}': expected a multiple of env.physics.control_hz "
+                f"({phys.control_hz}), got {hz}"
+            )
+    for key, length in (("contact_solref", 2), ("contact_solimp", 3), ("cap_friction_solref", 2),
+                        ("cap_friction_solimp", 3)):  # fmt: skip
+        value = getattr(cfg.env.mujoco, key)
+        if len(value) != length or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        ):
+            raise ConfigError(f"config key 'env.mujoco.{key}': expected {length} numbers, got {value!r}")
     ids = [*cfg.bottles.seen, *cfg.bottles.unseen]
     bad = [i for i in ids if not isinstance(i, int) or not 0 <= i < cfg.bottles.count]
     if bad:

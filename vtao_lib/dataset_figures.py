@@ -223,6 +223,7 @@ def replay_in_env(cfg: Config, dataset_path: str | os.PathLike, trajectories: li
     fingers move. Informational: how far finger motion alone turns the cap.
     """
     from vtao_lib.sim.env import BimanualBottleCapEnv
+    from vtao_lib.sim.targets import ACTUATED
 
     env = BimanualBottleCapEnv(stage=1, bottles="seen", obs_keys=("tactile",), config=cfg)
     stride = max(int(round(cfg.dataset.capture.rgb_hz / cfg.env.physics.control_hz)), 1)
@@ -235,11 +236,10 @@ def replay_in_env(cfg: Config, dataset_path: str | os.PathLike, trajectories: li
                 bottle = env.bottle_ids[k % len(env.bottle_ids)]
                 env.reset(seed=k, options={"bottle": bottle})
                 homes = [env.scene.right.home, env.scene.left.home]
-                actuated = env.scene.right.actuated
                 info = {}
                 for step in range(len(q)):
                     joints = [
-                        (q[step, 24 * h : 24 * (h + 1)] - homes[h])[actuated] / window for h in range(2)
+                        (q[step, 24 * h : 24 * (h + 1)] - homes[h])[ACTUATED] / window for h in range(2)
                     ]
                     action = np.concatenate([*joints, np.zeros(6)]).astype(np.float32)
                     _, _, terminated, truncated, info = env.step(np.clip(action, -1, 1))

@@ -24,8 +24,9 @@ from vtao_lib.assets.bottles import SEEN_IDS, Bottle
 from vtao_lib.assets.hand_model import TACTILE_SENSORS
 from vtao_lib.config import Config
 from vtao_lib.figures import new_figure, save_png
-from vtao_lib.sim.camera import EYE, render_rgb
-from vtao_lib.sim.scripted import gait_period, twist_gait
+from vtao_lib.sim.camera import EYE
+from vtao_lib.sim.pybullet.render import render_rgb
+from vtao_lib.sim.scripted import backend_gait
 
 GALLERY_PX = (1000, 900)  # width, height of bottles.png
 EGO_PANEL_PX = (420, 600)  # width, height of one image size's column of ego_views.png
@@ -146,7 +147,7 @@ def ego_views(cfg: Config, sizes: Sequence[int], path: str | os.PathLike, bottle
     env = _make_env(cfg, sizes[0])
     try:
         obs, _ = _reset(env, cfg, bottle)
-        images = [env.camera.render(s, env.scene.client) for s in sizes]
+        images = [env.scene.render(env.camera, s) for s in sizes]
     finally:
         env.close()
     fig = new_figure((EGO_PANEL_PX[0] * len(sizes), EGO_PANEL_PX[1]))
@@ -222,7 +223,7 @@ def scripted_motion(cfg: Config, steps: int, bottle: int | None = None, stage: i
     rows = []
     try:
         _reset(env, cfg, bottle)
-        for k, action in enumerate(twist_gait(steps, gait_period(cfg.env.physics.control_hz))):
+        for k, action in enumerate(backend_gait(cfg.env, steps)):
             obs, reward, terminated, truncated, info = env.step(action)
             rows.append(
                 {
@@ -255,7 +256,7 @@ def gait_table(cfg: Config, steps: int, bottles: Sequence[int]) -> pd.DataFrame:
     try:
         for bottle in bottles:
             env.reset(seed=cfg.seed, options={"bottle": int(bottle)})
-            for action in twist_gait(steps, gait_period(cfg.env.physics.control_hz)):
+            for action in backend_gait(cfg.env, steps):
                 _, _, terminated, truncated, info = env.step(action)
                 if terminated or truncated:
                     break

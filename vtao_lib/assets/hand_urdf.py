@@ -81,7 +81,7 @@ def _volume_and_unit_inertia(shape: Shape) -> tuple[float, np.ndarray]:
     return volume, np.diag([lateral, lateral, axial]) / volume
 
 
-def _inertia(mass: float, shapes: tuple[Shape, ...]) -> tuple[np.ndarray, np.ndarray]:
+def link_inertia(mass: float, shapes: tuple[Shape, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Centre of mass (3,) and (3, 3) inertia about it, in the link frame, of uniformly dense shapes."""
     if not shapes:
         shapes = (Shape("sphere", (_POINT_RADIUS,)),)
@@ -124,7 +124,7 @@ def _geometry(parent: ET.Element, shape: Shape) -> None:
 
 def _add_link(robot: ET.Element, name: str, mass: float, shapes: tuple[Shape, ...]) -> None:
     link = ET.SubElement(robot, "link", name=name)
-    com, inertia = _inertia(mass, shapes)
+    com, inertia = link_inertia(mass, shapes)
     principal, axes = _principal_axes(inertia)
     inertial = ET.SubElement(link, "inertial")
     _origin(inertial, com, axes)

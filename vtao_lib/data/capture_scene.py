@@ -19,11 +19,12 @@ from vtao_lib.assets.bottle_urdf import load_bottle_urdf, write_bottle_urdf
 from vtao_lib.assets.bottles import Bottle
 from vtao_lib.assets.hand_model import JOINT_NAMES
 from vtao_lib.assets.hand_urdf import write_hand_urdf
-from vtao_lib.sim.camera import render_rgb
+from vtao_lib.sim.backend import TABLE_HALF_EXTENTS
+from vtao_lib.sim.pybullet.render import render_rgb
 
 SKIN_RGBA = (0.88, 0.68, 0.56, 1.0)
 TABLE_RGBA = (0.55, 0.45, 0.35, 1.0)  # as in the RL scene
-TABLE_HALF = (0.4, 0.4, 0.02)  # m
+
 NEAR, FAR = 0.05, 2.0  # m, clipping planes
 
 
@@ -63,8 +64,10 @@ class CaptureScene:
         self.client = p.connect(p.DIRECT)
         self._tmp = tempfile.TemporaryDirectory(prefix="vtao_capture_")
         c = self.client
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=TABLE_HALF, rgbaColor=TABLE_RGBA, physicsClientId=c)
-        p.createMultiBody(0, -1, vis, basePosition=[0, 0, -TABLE_HALF[2]], physicsClientId=c)
+        vis = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=TABLE_HALF_EXTENTS, rgbaColor=TABLE_RGBA, physicsClientId=c
+        )
+        p.createMultiBody(0, -1, vis, basePosition=[0, 0, -TABLE_HALF_EXTENTS[2]], physicsClientId=c)
         urdf = write_bottle_urdf(bottle, Path(self._tmp.name) / "bottle")
         self.bottle_id = load_bottle_urdf(urdf, fixed_base=True, client=c)
         self._bottle_com = np.asarray(p.getDynamicsInfo(self.bottle_id, -1, physicsClientId=c)[3])

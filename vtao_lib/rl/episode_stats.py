@@ -68,14 +68,14 @@ def window_means(summaries: list[dict]) -> dict[str, float]:
     return {k: float(np.mean([float(s[k]) for s in summaries])) for k in keys}
 
 
-def append_csv_row(path: Path, row: dict) -> None:
-    """Append a row (with a header for a new file), flushed to disk at once."""
+def append_csv_row(path: Path, row: dict, columns: tuple[str, ...] = COLUMNS) -> None:
+    """Append a row of ``columns`` (with a header for a new file), flushed to disk at once."""
     new = not path.exists()
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
+        writer = csv.DictWriter(handle, fieldnames=columns)
         if new:
             writer.writeheader()
-        writer.writerow({k: row.get(k, "") for k in COLUMNS})
+        writer.writerow({k: row.get(k, "") for k in columns})
         handle.flush()
         os.fsync(handle.fileno())

@@ -1,4 +1,4 @@
-"""PPO with the privileged state (joint_pos, joint_vel, object_state): does the task learn at all?
+"""A learner on the privileged state (joint_pos, joint_vel, object_state): does the task learn at all?
 
 This is the learnability check of the simulated task (benchmarks/learnability.py), not one of the paper's
 methods: the paper's policies never see the object state (except the Base+Obj baseline).
@@ -9,7 +9,8 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from stable_baselines3 import PPO
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from vtao_lib.config import Config, LearnabilityConfig
@@ -19,30 +20,56 @@ PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
 
 
 def with_substeps_scaled(cfg: Config, factor: int) -> Config:
-    """The same config with the physics rate (and so the substeps per control step) multiplied."""
-    phys = dataclasses.replace(cfg.env.physics, physics_hz=cfg.env.physics.physics_hz * factor)
-    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, physics=phys))
+    """The same config with the physics rate (and so the substeps per control step) of every backend
+    multiplied."""
+    env = cfg.env
+    phys = dataclasses.replace(env.physics, physics_hz=env.physics.physics_hz * factor)
+    mj = dataclasses.replace(env.mujoco, physics_hz=env.mujoco.physics_hz * factor)
+    return dataclasses.replace(cfg, env=dataclasses.replace(env, physics=phys, mujoco=mj))
 
 
-def _env_factory(cfg: Config, stage: int, bottles, seed: int):
+def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: bool):
     def make():
-        env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
+        env = BimanualBottleCapEnv(
+            stage=stage,
+            bottles=bottles,
+            obs_keys=PRIVILEGED_KEYS,
+            config=cfg,
+            training_signal=training_signal,
+        )
         env.reset(seed=seed)
         return env
 
     return make
 
 
-def make_vec_env(cfg: Config, stage: int, n_envs: int, seed: int, bottles="seen") -> VecEnv:
-    """n_envs workers (subprocesses when more than one), each seeded differently."""
-    fns = [_env_factory(cfg, stage, bottles, seed + k) for k in range(n_envs)]
+def make_vec_env(
+    cfg: Config, stage: int, n_envs: int, seed: int, bottles="seen", training_signal: bool = False
+) -> VecEnv:
+    """n_envs workers (subprocesses when more than one), each seeded differently; ``training_signal``
+    turns on the config's honesty-aware training (``env.training_signal``) in every worker."""
+    fns = [_env_factory(cfg, stage, bottles, seed + k, training_signal) for k in range(n_envs)]
     venv = SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns)
     venv.seed(seed)
     return venv
 
 
-def make_ppo(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> PPO:
-    """PPO with the learnability settings of the config."""
+def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorithm:
+    """The config's learner (``lc.algorithm``: PPO or SAC) with its learnability settings."""
+    if lc.algorithm == "sac":
+        return SAC(
+            "MultiInputPolicy",
+            venv,
+            learning_rate=lc.learning_rate,
+            buffer_size=lc.buffer_size,
+            learning_starts=lc.learning_starts,
+            batch_size=lc.batch_size,
+            gamma=lc.gamma,
+            policy_kwargs={"net_arch": list(lc.net_arch)},
+            seed=seed,
+            device="cpu",
+            verbose=0,
+        )
     return PPO(
         "MultiInputPolicy",
         venv,
@@ -60,7 +87,7 @@ def make_ppo(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> PPO:
     )
 
 
-def policy_action(model: PPO, norm: VecNormalize, obs: dict[str, np.ndarray]) -> np.ndarray:
+def policy_action(model: BaseAlgorithm, norm: VecNormalize, obs: dict[str, np.ndarray]) -> np.ndarray:
     """The deterministic action [46] of a policy trained behind ``norm`` for one env's observation."""
     batch = {key: value[None] for key, value in obs.items()}  # [1, ...] per key
     action, _ = model.predict(norm.normalize_obs(batch), deterministic=True)
@@ -68,7 +95,13 @@ def policy_action(model: PPO, norm: VecNormalize, obs: dict[str, np.ndarray]) ->
 
 
 def evaluate(
-    model: PPO, norm: VecNormalize, cfg: Config, stage: int, episodes: int, seed: int, bottles="seen"
+    model: BaseAlgorithm,
+    norm: VecNormalize,
+    cfg: Config,
+    stage: int,
+    episodes: int,
+    seed: int,
+    bottles="seen",
 ):
     """Deterministic episodes in one env; returns their summaries (see the env's ``episode_summary``)."""
     env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
@@ -86,7 +119,9 @@ def evaluate(
     return summaries
 
 
-def rollout_frames(model: PPO, norm: VecNormalize, cfg: Config, stage: int, n_frames: int, seed: int):
+def rollout_frames(
+    model: BaseAlgorithm, norm: VecNormalize, cfg: Config, stage: int, n_frames: int, seed: int
+):
     """One deterministic episode on a seen bottle; ``n_frames`` evenly spaced ego frames and captions."""
     env = BimanualBottleCapEnv(
         stage=stage, obs_keys=PRIVILEGED_KEYS, image_size=96, render_mode="rgb_array", config=cfg

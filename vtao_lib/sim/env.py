@@ -18,6 +18,7 @@ forces < 20 N over the episode (``honesty.py``).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import gymnasium as gym
@@ -28,10 +29,10 @@ from scipy.spatial.transform import Rotation
 from vtao_lib.assets.bottles import make_bottle_set, select_bottles
 from vtao_lib.assets.hand_model import JOINT_LIMITS, TACTILE_SENSORS
 from vtao_lib.config import Config, load_config
+from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
-from vtao_lib.sim.honesty import HonestyTracker, honest_success
+from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, honest_success
 from vtao_lib.sim.rewards import RewardInputs, quaternion_angle, reward_terms
-from vtao_lib.sim.scene import BottleCapScene
 
 OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state", "base_pose")
 DEFAULT_OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state")
@@ -52,6 +53,7 @@ class BimanualBottleCapEnv(gym.Env):
         episode_length: int | None = None,
         render_mode: str | None = None,
         config: Config | str | None = None,
+        training_signal: bool = False,
     ):
         cfg = config if isinstance(config, Config) else load_config(config)
         self.cfg = cfg.env
@@ -66,13 +68,14 @@ class BimanualBottleCapEnv(gym.Env):
             raise ValueError(f"image_size: expected 16..1024 px, got {self.image_size}")
         self.episode_length = int(episode_length if episode_length is not None else self.cfg.episode_length)
         self.render_mode = render_mode
+        self.training_signal = training_signal
         self.stage = stage
         all_bottles = make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
         try:
             self.bottle_ids = select_bottles(_bottle_spec(bottles, cfg), all_bottles)
         except ValueError as err:
             raise ValueError(f"bottles: {err}") from err
-        self.scene = BottleCapScene(self.cfg, stage, all_bottles)
+        self.scene = make_scene(self.cfg, stage, all_bottles)
         self.camera = HeadCamera()
         self.control_dt = 1.0 / self.cfg.physics.control_hz
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
@@ -98,9 +101,10 @@ class BimanualBottleCapEnv(gym.Env):
         measured = self.scene.step()
         self.t += 1
         q_right, _ = self.scene.right.joint_state()
-        quantities = self._quantities(measured.d_theta / self.control_dt, measured.c_flag, q_right)
-        terms = reward_terms(self.stage, quantities, self.cfg.reward)
         self.episode.merge(measured.tracker)
+        quantities = self._quantities(measured.d_theta / self.control_dt, measured.c_flag, q_right)
+        terms = reward_terms(self.stage, self._paid(quantities, measured.tracker), self.cfg.reward)
+        honesty_break = breaks_honesty(measured.tracker, self.cfg.honesty, self.cfg.training_signal)
         obs = self._observation()
         physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(
             self.scene.cap_angle
@@ -108,11 +112,14 @@ class BimanualBottleCapEnv(gym.Env):
         fell = self.stage == 2 and (
             quantities.d_qua > self.cfg.fall_tilt or quantities.d_o2i > self.cfg.fall_distance
         )
-        terminated = bool(physics_error or fell)
+        cut = self.training_signal and self.cfg.training_signal.terminate_on_break and honesty_break
+        terminated = bool(physics_error or fell or cut)
         truncated = self.t >= self.episode_length
         info = self._info(quantities, terms, measured.tracker)
         info["physics_error"] = physics_error
         info["bottle_fell"] = bool(fell)
+        info["honesty_break"] = honesty_break
+        info["left_links_on_body"] = quantities.n_con
         if terminated or truncated:
             info["episode_summary"] = self._episode_summary(info)
         reward = float(sum(terms.values())) if not physics_error else 0.0
@@ -124,13 +131,20 @@ class BimanualBottleCapEnv(gym.Env):
 
     def render(self):
         if self.render_mode == "rgb_array":
-            return self.camera.render(self.image_size, self.scene.client)
+            return self.scene.render(self.camera, self.image_size)
         return None
 
     def close(self):
         self.scene.close()
 
     # ----- measurements -------------------------------------------------------------------------------
+    def _paid(self, q: RewardInputs, step: HonestyTracker) -> RewardInputs:
+        """The quantities the reward pays: with ``pay_explained_only`` in a training env, the angle and speed
+        terms see only the rotation a touching hand point explains (the episode's and this step's)."""
+        if not (self.training_signal and self.cfg.training_signal.pay_explained_only):
+            return q
+        return dataclasses.replace(q, a_c=self.episode.explained, v_c=step.explained / self.control_dt)
+
     def _quantities(self, v_c: float, c_flag: bool, q_right: np.ndarray) -> RewardInputs:
         scene, bottle = self.scene, self.scene.bottle
         pos, orn = scene.bottle_pose()
@@ -195,13 +209,15 @@ class BimanualBottleCapEnv(gym.Env):
             "peak_contact_force": ep.peak_contact_force,
             "peak_cap_speed": ep.peak_cap_speed,
             "bottle_fell": info["bottle_fell"],
+            "honesty_break": info["honesty_break"],
+            "left_links_on_body": info["left_links_on_body"],
             "physics_error": info["physics_error"],
         }
 
     def _observation(self) -> dict[str, np.ndarray]:
         scene, obs = self.scene, {}
         if "rgb" in self.obs_keys:
-            obs["rgb"] = self.camera.render(self.image_size, scene.client)
+            obs["rgb"] = scene.render(self.camera, self.image_size)
         if "tactile" in self.obs_keys:
             forces = np.concatenate([scene.right.tactile_forces(), scene.left.tactile_forces()])  # [40] N
             obs["tactile"] = (forces > self.cfg.tactile_threshold).astype(np.float32)

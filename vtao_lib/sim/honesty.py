@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vtao_lib.config import HonestyConfig, TrainingSignalConfig
+
 
 def axial_speed(
     points: np.ndarray, velocities: np.ndarray, axis_point: np.ndarray, axis: np.ndarray
@@ -30,12 +32,14 @@ def axial_speed(
     points, velocities: [N, 3] world positions (m) and velocities (m/s); axis_point: [3]; axis: [3] unit.
     Returns [N] rad/s, positive counter-clockwise about ``axis``. A point on the axis gives 0.
     """
-    radial = points - axis_point
-    radial = radial - np.outer(radial @ axis, axis)  # [N, 3] perpendicular to the axis
-    r2 = np.einsum("ij,ij->i", radial, radial)  # [N]
-    tangential = np.cross(axis, radial)  # [N, 3] direction of positive rotation, length r
+    radial = points - axis_point  # [N, 3]
+    radial = radial - (radial @ axis)[:, None] * axis  # [N, 3] perpendicular to the axis
+    r2 = (radial * radial).sum(axis=1)  # [N]
+    ax, ay, az = axis
+    rx, ry, rz = radial.T  # [N] each
+    tangential = np.stack([ay * rz - az * ry, az * rx - ax * rz, ax * ry - ay * rx], axis=1)  # axis x radial
     with np.errstate(divide="ignore", invalid="ignore"):
-        omega = np.einsum("ij,ij->i", velocities, tangential) / r2
+        omega = (velocities * tangential).sum(axis=1) / r2
     return np.where(r2 > 1e-10, omega, 0.0)
 
 
@@ -111,4 +115,19 @@ def honest_success(
         and tracker.explained_fraction >= min_explained_fraction
         and tracker.max_penetration < max_penetration
         and tracker.max_contact_force < max_contact_force
+    )
+
+
+def breaks_honesty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingSignalConfig) -> bool:
+    """Whether one control step breaks the honesty limits: penetration or mean link force at or beyond the
+    gate's limits, or more than ``break_unexplained_share`` of a rotation above ``break_min_rotation`` (rad)
+    unexplained. Honesty-aware training ends the episode there, so that no reward follows an artefact."""
+    explained, unexplained = abs(step.explained), abs(step.unexplained)
+    return (
+        step.max_penetration >= limits.max_penetration
+        or step.max_contact_force >= limits.max_contact_force
+        or (
+            unexplained > signal.break_min_rotation
+            and unexplained > signal.break_unexplained_share * (explained + unexplained)
+        )
     )

@@ -1,17 +1,26 @@
 """A scripted bimanual motion: the left hand closes on the body while the right fingers twist the cap.
 
 The right first and middle fingertips rest on the cap's far side. Each gait period they press (MCP
-flexion, J2) while their abduction (J3) sweeps from +amplitude to -amplitude, which carries the pads in
-the unscrewing (counter-clockwise) direction, then lift off and sweep back. The left base moves toward the
-bottle and its fingers close. The gait turns the cap by friction alone: it is the reference an honest
-learned twist is compared with, and the env's honesty checks must count its rotation as explained.
+flexion, J2) while their abduction (J3) sweeps from +amplitude to -amplitude, then lift (J2 toward -0.6)
+and sweep back. The left base moves toward the bottle and its fingers close. The gait turns the cap by
+friction alone: it is the reference an honest learned twist is compared with, and the env's honesty checks
+must count its rotation as explained.
+
+Which stroke turns the cap depends on the contact model, so each backend has its own settings
+(``GAITS``). Abduction toward +J3 carries the pads counter-clockwise (unscrewing). On PyBullet the
+compliant cap holds the pads through the "lift", so the cap turns forward on the return stroke (J3 rising
+while J2 extends) and the press stroke turns it little; on MuJoCo's stiff contacts the pads turn the cap
+on the press stroke, so its gait sweeps the other way (negative amplitude), pressing lightly.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES
+from vtao_lib.config import EnvConfig
 
 ACTION_DIM = 46
 RIGHT = {name: k for k, name in enumerate(ACTUATED_JOINT_NAMES)}  # the first 20 action entries
@@ -22,12 +31,34 @@ SWEEPING_FINGERS = ("FFJ3", "MFJ3")
 LEFT_CLOSING = ("FFJ2", "FFJ1", "MFJ2", "MFJ1", "RFJ2", "RFJ1", "LFJ2", "LFJ1")
 
 
-GAIT_PERIOD_S = 0.4  # s, one press-sweep-lift-return cycle
+GAIT_PERIOD_S = 0.4  # s, one press-sweep-lift-return cycle (PyBullet)
 
 
-def gait_period(control_hz: int) -> int:
+@dataclass(frozen=True)
+class GaitSettings:
+    """One backend's gait: cycle length (s), press (J2 action) and sweep amplitude (J3 action)."""
+
+    period_s: float
+    press: float
+    amplitude: float
+
+
+GAITS = {
+    "pybullet": GaitSettings(GAIT_PERIOD_S, press=1.0, amplitude=1.0),  # 6 of 10 seen bottles honest
+    "mujoco": GaitSettings(0.6, press=0.3, amplitude=-0.3),  # 4 of 10 (README "MuJoCo backend")
+}
+
+
+def gait_period(control_hz: int, period_s: float = GAIT_PERIOD_S) -> int:
     """Control steps of one gait cycle at a control rate."""
-    return max(round(GAIT_PERIOD_S * control_hz), 2)
+    return max(round(period_s * control_hz), 2)
+
+
+def backend_gait(env_cfg: EnvConfig, steps: int) -> np.ndarray:
+    """[steps, 46] actions of the twist gait with the settings of the config's backend."""
+    gait = GAITS[env_cfg.backend]
+    period = gait_period(env_cfg.physics.control_hz, gait.period_s)
+    return twist_gait(steps, period, press=gait.press, amplitude=gait.amplitude)
 
 
 def twist_gait(

@@ -1,8 +1,7 @@
 """One Shadow hand in a PyBullet scene: joint bookkeeping, rate-limited position motors, readouts.
 
-The hand's actions are absolute joint targets around its pre-grasp ``home``; ``command`` moves the
-targets toward them by at most ``target_rate_limit`` per control step and holds the coupled distal joints
-(J0) at their J1 targets. The left hand's 6-DoF base works the same way around ``base_home``.
+The hand's actions are absolute joint targets around its pre-grasp ``home`` (``sim/targets.py``); the
+left hand's 6-DoF base works the same way around ``base_home``.
 """
 
 from __future__ import annotations
@@ -14,24 +13,17 @@ import pybullet as p
 from scipy.spatial.transform import Rotation
 
 from vtao_lib.assets.hand_model import (
-    ACTUATED_JOINT_NAMES,
     BASE_JOINT_NAMES,
-    COUPLED_JOINTS,
-    JOINT_LIMITS,
     JOINT_NAMES,
-    KEYPOINT_NAMES,
     LINK_NAMES,
     SIDE_PREFIX,
     TACTILE_SENSORS,
-    keypoints,
 )
+from vtao_lib.sim.hand_geometry import FINGER_LINKS, PALM_CENTRE_LOCAL, fingertips_local
+from vtao_lib.sim.targets import next_base_targets, next_joint_targets
 
 if TYPE_CHECKING:
-    from vtao_lib.sim.scene import BottleCapScene
-
-FINGER_LINKS = frozenset(LINK_NAMES) - {"forearm", "wrist", "palm"}
-TIP_KEYPOINTS = [KEYPOINT_NAMES.index(f"{d}_tip") for d in ("th", "ff", "mf", "rf", "lf")]
-PALM_CENTRE_LOCAL = np.array([0.0, -0.011, 0.035])  # m, palm surface centre in the palm link frame
+    from vtao_lib.sim.pybullet.scene import BottleCapScene
 
 
 class Hand:
@@ -49,15 +41,16 @@ class Hand:
             for j in range(p.getNumJoints(body, physicsClientId=self.client))
         }
         self.joints = np.array([index[prefix + n] for n in JOINT_NAMES])  # [24] PyBullet joint indices
-        self.actuated = np.array(
-            [JOINT_NAMES.index(n) for n in ACTUATED_JOINT_NAMES]
-        )  # [20] into JOINT_NAMES
-        self.coupled = np.array(
-            [[JOINT_NAMES.index(j0), JOINT_NAMES.index(j1)] for j0, j1 in COUPLED_JOINTS.items()]
-        )
         floating = (prefix + BASE_JOINT_NAMES[0]) in index
         self.base_joints = np.array([index[prefix + n] for n in BASE_JOINT_NAMES] if floating else [], int)
         self.palm_link = links[prefix + "palm"]
+        root = p.getBodyInfo(body, physicsClientId=self.client)[0].decode().removeprefix(prefix)
+        named = {-1: root} | {
+            j: name.removeprefix(prefix) for name, j in links.items()
+        }  # PyBullet link -> name
+        self.link_index = {
+            j: LINK_NAMES.index(n) for j, n in named.items() if n in LINK_NAMES
+        }  # -> LINK_NAMES
         self.sensor_of_link = {
             links[prefix + link]: s for s, (_, names) in enumerate(TACTILE_SENSORS) for link in names
         }
@@ -109,20 +102,10 @@ class Hand:
     def command(self, joint_action: np.ndarray, base_action: np.ndarray | None = None) -> None:
         """joint_action: [20] in [-1, 1] mapped onto the joint ranges; base_action: [6] around home."""
         phys = self.scene.phys
-        lo, hi = JOINT_LIMITS[self.actuated, 0], JOINT_LIMITS[self.actuated, 1]
-        home = self.home[self.actuated]  # [20]
-        desired = np.clip(home + np.clip(joint_action, -1, 1) * phys.finger_action_window, lo, hi)
-        current = self.targets[self.actuated]
-        self.targets[self.actuated] = current + np.clip(
-            desired - current, -phys.target_rate_limit, phys.target_rate_limit
-        )
-        self.targets[self.coupled[:, 0]] = self.targets[self.coupled[:, 1]]
+        self.targets = next_joint_targets(self.targets, self.home, joint_action, phys)
         self._send_joint_targets()
         if base_action is not None:
-            span = np.array([phys.base_reach] * 3 + [phys.base_turn] * 3)
-            desired_base = self.base_home + np.clip(base_action, -1, 1) * span
-            step = np.clip(desired_base - self.base_targets, -phys.base_rate_limit, phys.base_rate_limit)
-            self.base_targets = self.base_targets + step
+            self.base_targets = next_base_targets(self.base_targets, self.base_home, base_action, phys)
             self._send_base_targets()
 
     def _send_joint_targets(self) -> None:
@@ -186,7 +169,7 @@ class Hand:
 
     def fingertips_local(self, q: np.ndarray) -> np.ndarray:
         """[5, 3] fingertip points (thumb, ff, mf, rf, lf) in the forearm frame for joint angles q [24]."""
-        return keypoints(q, self.side)[TIP_KEYPOINTS]
+        return fingertips_local(q, self.side)
 
     def palm_centre_local(self) -> np.ndarray:
         """[3] palm surface centre in the root frame at the current joint angles."""

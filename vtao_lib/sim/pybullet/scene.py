@@ -14,7 +14,6 @@ point explains it (``honesty``), the deepest hand-object penetration and the lar
 from __future__ import annotations
 
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,8 +28,10 @@ from vtao_lib.assets.hand_model import (
 )
 from vtao_lib.assets.hand_urdf import write_hand_urdf
 from vtao_lib.config import EnvConfig
-from vtao_lib.sim.hand import Hand
-from vtao_lib.sim.honesty import HonestyTracker, axial_speed, rotation_explained
+from vtao_lib.sim.backend import TABLE_HALF_EXTENTS, SceneGeometry, StepMeasurement
+from vtao_lib.sim.camera import HeadCamera
+from vtao_lib.sim.contacts import NO_CONTACTS, Contacts, measure_substep, new_link_forces
+from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.pregrasp import (
     LEFT_HAND_ROTATION,
     LEFT_PREGRASP,
@@ -38,22 +39,16 @@ from vtao_lib.sim.pregrasp import (
     joint_vector,
     solve_right_pregrasp,
 )
+from vtao_lib.sim.pybullet.hand import Hand
+from vtao_lib.sim.pybullet.render import render_camera
 
 LEFT_MIN_GRASP_HEIGHT = 0.065  # m, keeps the left little finger off the table on short bottles
 LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
+_STILL = np.zeros(3)  # the velocity recorded where nobody asks for it
 RESET_TRIES = 10  # draws of the initial jitter before falling back to the pre-grasp pose itself
 
 
-@dataclass
-class StepMeasurement:
-    """What one control step measured (world frame, SI units)."""
-
-    d_theta: float  # rad the cap turned relative to the body
-    c_flag: bool  # the right hand touched the cap in some substep
-    tracker: HonestyTracker  # this step's substeps only
-
-
-class BottleCapScene:
+class BottleCapScene(SceneGeometry):
     """Bodies, motors and per-substep measurements of the task; no rewards, no gymnasium."""
 
     def __init__(self, cfg: EnvConfig, stage: int, bottles: list[Bottle]):
@@ -82,7 +77,7 @@ class BottleCapScene:
             deterministicOverlappingPairs=1,
             physicsClientId=c,
         )
-        half = [0.4, 0.4, 0.02]
+        half = list(TABLE_HALF_EXTENTS)
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
         vis = p.createVisualShape(
             p.GEOM_BOX, halfExtents=half, rgbaColor=[0.55, 0.45, 0.35, 1], physicsClientId=c
@@ -196,17 +191,28 @@ class BottleCapScene:
         tracker = HonestyTracker()
         c_flag = False
         start = self.cap_angle
-        link_force: dict[tuple[int, int], float] = {}  # (hand body, link) -> summed normal force, N
+        link_forces = new_link_forces()
         before = self._cap_joint_angle()
         for _ in range(self.substeps):
             p.stepSimulation(physicsClientId=self.client)
             after, cap_speed = self._cap_joint_state()
             d_theta = after - before
-            c_flag |= self._measure_contacts(d_theta, cap_speed, tracker, link_force)
+            moving = abs(d_theta) > 1e-9  # the hand velocities, kicks and the axis matter only then
+            kicked = np.array([moving and self._kicked(h) for h in (self.right, self.left)])
+            axis_point, axis = (self.cap_axis_point(), self.cap_axis()) if moving else (None, None)
+            c_flag |= measure_substep(
+                d_theta, cap_speed, self._contacts(moving), kicked, axis_point, axis,
+                self.cfg.honesty.slip_tolerance, tracker, link_forces,
+            )  # fmt: skip
             self.cap_angle += d_theta
             before = after
-        tracker.record_link_force(max(link_force.values(), default=0.0) / self.substeps)
+        tracker.record_link_force(float(link_forces.max()) / self.substeps)
         return StepMeasurement(self.cap_angle - start, c_flag, tracker)
+
+    def step_physics(self, substeps: int) -> None:
+        """Bare physics substeps without measurements."""
+        for _ in range(substeps):
+            p.stepSimulation(physicsClientId=self.client)
 
     def _cap_joint_angle(self) -> float:
         return p.getJointState(self.bottle_id, 0, physicsClientId=self.client)[0]
@@ -219,49 +225,22 @@ class BottleCapScene:
             speed += float(np.dot(p.getBaseVelocity(self.bottle_id, physicsClientId=self.client)[1], axis))
         return angle, speed
 
-    def _measure_contacts(
-        self,
-        d_theta: float,
-        cap_speed: float,
-        tracker: HonestyTracker,
-        link_force: dict[tuple[int, int], float],
-    ) -> bool:
-        """Penetration, forces and the honesty of this substep's rotation; returns right-hand-on-cap."""
-        c = self.client
-        deepest, strongest = 0.0, 0.0
-        cap_points, cap_hands, cap_links = [], [], []
-        right_on_cap = False
-        for hand in (self.right, self.left):
+    def _contacts(self, moving: bool) -> Contacts:
+        """This substep's hand-bottle contacts; hand point velocities only when the cap is ``moving``."""
+        c, rows = self.client, []
+        for k, hand in enumerate((self.right, self.left)):
             for contact in p.getContactPoints(bodyA=hand.body, bodyB=self.bottle_id, physicsClientId=c):
-                deepest = max(deepest, -contact[8])
-                strongest = max(strongest, contact[9])
-                key = (hand.body, contact[3])
-                link_force[key] = link_force.get(key, 0.0) + contact[9]
-                if contact[4] == self.cap_link:
-                    cap_points.append(contact[5])
-                    cap_hands.append(hand.body)
-                    cap_links.append(contact[3])
-                    right_on_cap |= hand is self.right
-        explained = False
-        if abs(d_theta) > 1e-9 and cap_points:
-            driven = {h.body for h in (self.right, self.left) if not self._kicked(h)}
-            keep = [k for k, b in enumerate(cap_hands) if b in driven]
-            cap_points = [cap_points[k] for k in keep]
-            cap_hands = [cap_hands[k] for k in keep]
-            cap_links = [cap_links[k] for k in keep]
-        if abs(d_theta) > 1e-9 and cap_points:
-            points = np.asarray(cap_points)  # [N, 3]
-            velocities = np.array(
-                [
-                    _point_velocity(b, link, pt, c)
-                    for b, link, pt in zip(cap_hands, cap_links, points, strict=True)
-                ]
-            )  # [N, 3]
-            origin, axis = self.cap_axis_point(), self.cap_axis()
-            speeds = axial_speed(points, velocities, origin, axis)
-            explained = rotation_explained(d_theta, cap_speed, speeds, self.cfg.honesty.slip_tolerance)
-        tracker.record(d_theta, explained or abs(d_theta) <= 1e-9, deepest, strongest, cap_speed)
-        return right_on_cap
+                on_cap = contact[4] == self.cap_link
+                point = contact[5]
+                velocity = _point_velocity(hand.body, contact[3], point, c) if on_cap and moving else _STILL
+                rows.append(
+                    (k, hand.link_index[contact[3]], on_cap, point, velocity, contact[9], -contact[8])
+                )
+        if not rows:
+            return NO_CONTACTS
+        side, link, on_cap, position, velocity, force, depth = zip(*rows, strict=True)
+        arrays = [np.array(column) for column in (side, link, on_cap, position, velocity, force)]
+        return Contacts(*arrays, np.maximum(np.array(depth), 0.0))
 
     def _kicked(self, hand: Hand) -> bool:
         """A hand joint moves faster than its motors can drive it: the solver, not the hand, moved it."""
@@ -275,25 +254,11 @@ class BottleCapScene:
         rot = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
         return np.asarray(com) - rot @ self._bottle_com, np.asarray(orn)
 
-    def cap_axis(self) -> np.ndarray:
-        """World direction of the cap joint axis (the bottle's +z)."""
-        _, orn = self.bottle_pose()
-        return np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2]
-
-    def cap_axis_point(self) -> np.ndarray:
-        """A world point on the cap joint axis (the centre of the cap's bottom face)."""
-        pos, orn = self.bottle_pose()
+    def bottle_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bottle frame origin [3] (m) and rotation [3, 3]."""
+        com, orn = p.getBasePositionAndOrientation(self.bottle_id, physicsClientId=self.client)
         rot = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        return pos + rot @ self.bottle.cap_joint_xyz
-
-    def cap_top_z(self) -> float:
-        """World height of the cap's top face centre."""
-        return float(self.cap_axis_point()[2] + self.cap_axis()[2] * self.bottle.cap_height)
-
-    def right_fingertips(self, q_right: np.ndarray) -> np.ndarray:
-        """[5, 3] world fingertip points of the right hand at joint angles q_right [24]."""
-        pos, rot = self.right.root_frame()
-        return pos + self.right.fingertips_local(q_right) @ rot.T
+        return np.asarray(com) - rot @ self._bottle_com, rot
 
     def left_links_on_body(self) -> int:
         """N_con: left-hand links touching the bottle body (not the cap)."""
@@ -301,6 +266,10 @@ class BottleCapScene:
             bodyA=self.left.body, bodyB=self.bottle_id, linkIndexB=-1, physicsClientId=self.client
         )
         return len({contact[3] for contact in contacts})
+
+    def render(self, camera: HeadCamera, size: int) -> np.ndarray:
+        """[size, size, 3] uint8 RGB image of the head camera (TinyRenderer)."""
+        return render_camera(camera, size, self.client)
 
     def close(self) -> None:
         if self.client is not None and p.isConnected(self.client):

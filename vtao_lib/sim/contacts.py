@@ -1,0 +1,90 @@
+"""Hand-bottle contacts as a named record of arrays, and what one physics substep of them says (engine-free).
+
+Every backend reports the hand-bottle contacts of a substep as one :class:`Contacts` record (n contacts,
+one array per field); ``measure_substep`` turns it, with the cap's rotation over the substep, into the
+honesty bookkeeping of ``honesty.py``: penetration, forces, and whether a touching hand point explains the
+rotation. Arrays, not one object per contact: the MuJoCo backend measures 64 substeps per control step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vtao_lib.assets.hand_model import LINK_NAMES
+from vtao_lib.sim.honesty import HonestyTracker, axial_speed, rotation_explained
+
+SIDES = ("right", "left")
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """The hand-bottle contact points of one physics substep (world frame, SI units)."""
+
+    side: np.ndarray  # [n] int, index into SIDES
+    link: np.ndarray  # [n] int, index into hand_model.LINK_NAMES
+    on_cap: np.ndarray  # [n] bool: the bottle part touched is the cap (else the body)
+    position: np.ndarray  # [n, 3] m, the contact points
+    velocity: np.ndarray  # [n, 3] m/s, velocity of the hand point there (zeros where not asked for)
+    normal_force: np.ndarray  # [n] N
+    penetration: np.ndarray  # [n] m, >= 0
+
+    def __len__(self) -> int:
+        return len(self.side)
+
+    def describe(self, k: int) -> str:
+        """Contact ``k`` in words, e.g. 'right ffdistal on the cap: 3.2 N, 0.4 mm'."""
+        part = "cap" if self.on_cap[k] else "body"
+        return (
+            f"{SIDES[self.side[k]]} {LINK_NAMES[self.link[k]]} on the {part}: {self.normal_force[k]:.1f} N, "
+            f"{1000 * self.penetration[k]:.1f} mm"
+        )
+
+
+NO_CONTACTS = Contacts(
+    np.zeros(0, int),
+    np.zeros(0, int),
+    np.zeros(0, bool),
+    np.zeros((0, 3)),
+    np.zeros((0, 3)),
+    np.zeros(0),
+    np.zeros(0),
+)
+
+
+def new_link_forces() -> np.ndarray:
+    """[2, 25] zeros: summed normal force (N) per hand (SIDES) and link (LINK_NAMES) over a control step."""
+    return np.zeros((len(SIDES), len(LINK_NAMES)))
+
+
+def measure_substep(
+    d_theta: float,
+    cap_speed: float,
+    contacts: Contacts,
+    kicked: np.ndarray,
+    axis_point: np.ndarray | None,
+    axis: np.ndarray | None,
+    slip_tolerance: float,
+    tracker: HonestyTracker,
+    link_forces: np.ndarray,
+) -> bool:
+    """Record one substep into ``tracker`` and ``link_forces`` ([2, 25], N); returns whether the right hand
+    touched the cap. Contacts of a hand flagged in ``kicked`` ([2] bool: a joint faster than its motors can
+    drive it) explain nothing. ``axis_point`` and ``axis`` (the cap's, world) are read only when it turned."""
+    if not len(contacts):
+        tracker.record(d_theta, abs(d_theta) <= 1e-9, 0.0, 0.0, cap_speed)
+        return False
+    deepest, strongest = float(contacts.penetration.max()), float(contacts.normal_force.max())
+    flat = link_forces.reshape(-1)  # a view: [2 * 25]
+    flat += np.bincount(
+        contacts.side * link_forces.shape[1] + contacts.link, contacts.normal_force, flat.size
+    )
+    explained = False
+    if abs(d_theta) > 1e-9:
+        driven = contacts.on_cap & ~kicked[contacts.side]  # [n]
+        if driven.any():
+            speeds = axial_speed(contacts.position[driven], contacts.velocity[driven], axis_point, axis)
+            explained = rotation_explained(d_theta, cap_speed, speeds, slip_tolerance)
+    tracker.record(d_theta, explained or abs(d_theta) <= 1e-9, deepest, strongest, cap_speed)
+    return bool(np.any(contacts.on_cap & (contacts.side == 0)))

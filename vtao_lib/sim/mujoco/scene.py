@@ -1,0 +1,404 @@
+"""The MuJoCo scene of the bimanual bottle-cap task: the same task as ``sim/pybullet/scene.py``.
+
+One compiled model per bottle (``model.build_model``, cached), one ``MjData`` each. Control: the same
+rate-limited absolute targets (``sim/targets.py``) become the position actuators' controls, then
+``mujoco.physics_hz / control_hz`` substeps of ``mj_step`` run. Each substep the hand-bottle contacts are read
+from ``data.contact`` (normal force from the constraint force, penetration from the contact distance, the
+touching hand point's velocity from ``mj_objectVelocity``) and judged by the engine-free
+``contacts.measure_substep``, as on PyBullet.
+"""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+import mujoco.gl_context
+import numpy as np
+
+from vtao_lib.assets.bottles import Bottle
+from vtao_lib.assets.hand_model import (
+    BASE_ANCHOR_LINK,
+    BASE_JOINT_NAMES,
+    JOINT_LIMITS,
+    JOINT_NAMES,
+    LINK_NAMES,
+    SIDE_PREFIX,
+    TACTILE_SENSORS,
+    forward_kinematics,
+)
+from vtao_lib.config import EnvConfig
+from vtao_lib.sim.backend import SceneGeometry, StepMeasurement
+from vtao_lib.sim.camera import HeadCamera
+from vtao_lib.sim.contacts import NO_CONTACTS, SIDES, Contacts, measure_substep, new_link_forces
+from vtao_lib.sim.hand_geometry import PALM_CENTRE_LOCAL
+from vtao_lib.sim.honesty import HonestyTracker
+from vtao_lib.sim.mujoco.model import build_model
+from vtao_lib.sim.pregrasp import (
+    LEFT_HAND_ROTATION,
+    LEFT_PREGRASP,
+    RIGHT_HAND_ROTATION,
+    joint_vector,
+    solve_right_pregrasp,
+)
+from vtao_lib.sim.pybullet.scene import LEFT_GRASP_GAP, LEFT_MIN_GRASP_HEIGHT, RESET_TRIES
+from vtao_lib.sim.targets import ACTUATED, next_base_targets, next_joint_targets
+
+PART_NONE, PART_BODY, PART_CAP = 0, 1, 2
+_NO_PAIRS, _NO_DISTANCES = np.zeros((0, 3), int), np.zeros(0)
+UNRENDERED = [
+    getattr(mujoco.mjtRndFlag, f"mjRND_{name}") for name in ("SHADOW", "REFLECTION", "SKYBOX", "FOG", "HAZE")
+]
+
+
+def _quat_wxyz(rot: np.ndarray) -> np.ndarray:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot).ravel())
+    return quat
+
+
+class MujocoHand:
+    """One hand's addresses in the current model, its held targets and readouts."""
+
+    def __init__(self, scene: MujocoScene, side: str):
+        self.scene, self.side = scene, side
+        self.targets = np.zeros(len(JOINT_NAMES))
+        self.home = np.zeros(len(JOINT_NAMES))
+        self.base_targets = np.zeros(len(BASE_JOINT_NAMES))
+        self.base_home = np.zeros(len(BASE_JOINT_NAMES))
+
+    def bind(self, m: mujoco.MjModel) -> None:
+        """Look up this hand's joints, actuators and bodies in a (new) model."""
+        prefix = SIDE_PREFIX[self.side]
+
+        def joint(name: str):
+            return m.joint(prefix + name)
+
+        self.qadr = np.array([joint(n).qposadr[0] for n in JOINT_NAMES])  # [24]
+        self.dadr = np.array([joint(n).dofadr[0] for n in JOINT_NAMES])  # [24]
+        self.act = np.array([m.actuator(prefix + JOINT_NAMES[j]).id for j in ACTUATED])  # [20]
+        floating = self.side == "left"
+        bases = BASE_JOINT_NAMES if floating else ()
+        self.base_qadr = np.array([joint(n).qposadr[0] for n in bases], int)  # [6] or [0]
+        self.base_act = np.array([m.actuator(prefix + n).id for n in bases], int)
+        self.root_body = m.body(prefix + (BASE_ANCHOR_LINK if floating else "forearm")).id
+        self.palm_body = m.body(prefix + "palm").id
+        self.sensor_of_body = {
+            m.body(prefix + link).id: s for s, (_, links) in enumerate(TACTILE_SENSORS) for link in links
+        }
+
+    # poses and control
+    def reset_joints(self, q: np.ndarray, home: np.ndarray) -> None:
+        self.home = home.copy()
+        self.targets = q.copy()
+        d = self.scene.d
+        d.qpos[self.qadr] = q
+        d.ctrl[self.act] = self.targets[ACTUATED]
+
+    def reset_base(self, base: np.ndarray) -> None:
+        d = self.scene.d
+        d.qpos[self.base_qadr] = base
+        self.base_home = base.copy()
+        self.base_targets = base.copy()
+        d.ctrl[self.base_act] = base
+
+    def set_root_pose(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        m = self.scene.m
+        m.body_pos[self.root_body] = position
+        m.body_quat[self.root_body] = _quat_wxyz(rotation)
+
+    def command(self, joint_action: np.ndarray, base_action: np.ndarray | None = None) -> None:
+        phys, d = self.scene.phys, self.scene.d
+        self.targets = next_joint_targets(self.targets, self.home, joint_action, phys)
+        d.ctrl[self.act] = self.targets[ACTUATED]
+        if base_action is not None:
+            self.base_targets = next_base_targets(self.base_targets, self.base_home, base_action, phys)
+            d.ctrl[self.base_act] = self.base_targets
+
+    # readouts
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.scene.d
+        return d.qpos[self.qadr].copy(), d.qvel[self.dadr].copy()
+
+    def base_state(self) -> np.ndarray:
+        return self.scene.d.qpos[self.base_qadr].copy()
+
+    def tactile_forces(self) -> np.ndarray:
+        """[20] summed normal force (N) on each sensor's links from contacts with other bodies."""
+        return self.scene.tactile_forces(self.side)
+
+    def palm_centre(self) -> np.ndarray:
+        d = self.scene.d
+        return d.xpos[self.palm_body] + d.xmat[self.palm_body].reshape(3, 3) @ PALM_CENTRE_LOCAL
+
+    def root_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.scene.d
+        return d.xpos[self.root_body].copy(), d.xmat[self.root_body].reshape(3, 3).copy()
+
+
+class MujocoScene(SceneGeometry):
+    """Bodies, motors and per-substep measurements of the task in MuJoCo; no rewards, no gymnasium."""
+
+    def __init__(self, cfg: EnvConfig, stage: int, bottles: list[Bottle]):
+        if stage not in (1, 2):
+            raise ValueError(f"stage: expected 1 (bottle fixed) or 2 (bottle free), got {stage!r}")
+        self.cfg, self.phys, self.stage, self.bottles = cfg, cfg.physics, stage, bottles
+        self.substeps = cfg.mujoco.physics_hz // self.phys.control_hz
+        self.right, self.left = MujocoHand(self, "right"), MujocoHand(self, "left")
+        self.bottle_index: int | None = None
+        self._models: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
+        self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (bottle, size) -> renderer
+        self.cap_angle = 0.0
+
+    # ----- construction -------------------------------------------------------------------------------
+    def load_bottle(self, index: int) -> None:
+        """Switch to bottle ``index`` of the set (its model is compiled once and kept)."""
+        if index == self.bottle_index:
+            return
+        if index not in self._models:
+            m = build_model(self.cfg, self.stage, self.bottles[index])
+            self._models[index] = (m, mujoco.MjData(m))
+            self._right_pregrasp[index] = solve_right_pregrasp(self.bottles[index])
+        self.m, self.d = self._models[index]
+        self.bottle_index, self.bottle = index, self.bottles[index]
+        for hand in (self.right, self.left):
+            hand.bind(self.m)
+        self._index_geoms()
+
+    def _index_geoms(self) -> None:
+        """Per-geom lookup tables of the current model: hand side, hand link, bottle part, tactile sensor."""
+        m = self.m
+        self.geom_side = np.zeros(m.ngeom, int)  # 0 none, 1 right, 2 left
+        self.geom_link = np.full(m.ngeom, -1)  # index into LINK_NAMES (hands), else -1
+        self.geom_part = np.full(m.ngeom, PART_NONE)
+        self.geom_body = m.geom_bodyid.copy()
+        bottle, cap = m.body("bottle").id, m.body("cap").id
+        names = {
+            SIDE_PREFIX[side] + link: (k + 1, i)
+            for k, side in enumerate(SIDES)
+            for i, link in enumerate(LINK_NAMES)
+        }
+        for g in range(m.ngeom):
+            body = m.geom_bodyid[g]
+            hit = names.get(m.body(body).name)
+            if hit is not None:
+                self.geom_side[g], self.geom_link[g] = hit
+            elif body == bottle:
+                self.geom_part[g] = PART_BODY
+            elif body == cap:
+                self.geom_part[g] = PART_CAP
+        self.cap_qadr = m.joint("cap_joint").qposadr[0]
+        self.cap_dadr = m.joint("cap_joint").dofadr[0]
+        self.bottle_body = bottle
+        self.free_qadr = m.joint("bottle_free").qposadr[0] if self.stage == 2 else -1
+        self.free_dadr = m.joint("bottle_free").dofadr[0] if self.stage == 2 else -1
+
+    # ----- reset ---------------------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator) -> None:
+        """Bottle upright at the origin, cap at angle 0, both hands in jittered pre-grasp poses."""
+        m, d = self.m, self.d
+        mujoco.mj_resetData(m, d)
+        if self.stage == 2:
+            d.qpos[self.free_qadr : self.free_qadr + 7] = [0, 0, 0, 1, 0, 0, 0]
+        right_q, right_base = self._right_pregrasp[self.bottle_index]
+        for attempt in range(RESET_TRIES):
+            last = attempt == RESET_TRIES - 1
+            noise = 0.0 if last else self.cfg.init_joint_noise
+            base_noise = 0.0 if last else self.cfg.init_base_noise
+            q_left = None
+            for hand, home in ((self.right, right_q), (self.left, joint_vector(LEFT_PREGRASP))):
+                q = np.clip(home + rng.uniform(-noise, noise, size=len(JOINT_NAMES)), *JOINT_LIMITS.T)
+                hand.reset_joints(q, home)
+                q_left = q
+            self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
+            base = np.zeros(len(BASE_JOINT_NAMES))
+            base[:3] = rng.uniform(-base_noise, base_noise, size=3)
+            self._place_left_hand(q_left)
+            self.left.reset_base(base)
+            mujoco.mj_forward(m, d)
+            if not self._hands_penetrate_bottle():
+                break
+        self.cap_angle = 0.0
+        self.initial_bottle_pos, self.initial_bottle_orn = self.bottle_pose()
+        self.initial_left_palm = self.left.palm_centre()
+
+    def _place_left_hand(self, q_left: np.ndarray) -> None:
+        """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""
+        frames = forward_kinematics(q_left, "left")
+        palm = frames["palm"][:3, :3] @ PALM_CENTRE_LOCAL + frames["palm"][:3, 3]  # [3] forearm frame
+        height = max(0.4 * self.bottle.body_height, LEFT_MIN_GRASP_HEIGHT)
+        target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, height])
+        self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
+
+    def _hands_penetrate_bottle(self) -> bool:
+        pairs, dist = self._hand_bottle_pairs()
+        return bool(np.any(dist < 0.0))
+
+    # ----- control and physics -------------------------------------------------------------------------
+    def apply_action(self, action: np.ndarray) -> None:
+        """action: [46] in [-1, 1]: 20 right joints, 20 left joints, 6 left base DoF (absolute targets)."""
+        self.right.command(action[:20])
+        self.left.command(action[20:40], action[40:46])
+
+    def step(self) -> StepMeasurement:
+        """Run one control step of physics substeps and measure it."""
+        m, d = self.m, self.d
+        tracker, c_flag, start = HonestyTracker(), False, self.cap_angle
+        link_forces = new_link_forces()
+        before = float(d.qpos[self.cap_qadr])
+        for _ in range(self.substeps):
+            mujoco.mj_step(m, d)
+            after = float(d.qpos[self.cap_qadr])
+            d_theta = after - before
+            moving = abs(d_theta) > 1e-9  # the hand velocities, kicks and the axis matter only then
+            kicked = np.array([moving and self._kicked(h) for h in (self.right, self.left)])
+            axis_point, axis = (self.cap_axis_point(), self.cap_axis()) if moving else (None, None)
+            c_flag |= measure_substep(
+                d_theta,
+                self._cap_speed(),
+                self._contacts(moving),
+                kicked,
+                axis_point,
+                axis,
+                self.cfg.honesty.slip_tolerance,
+                tracker,
+                link_forces,
+            )
+            self.cap_angle += d_theta
+            before = after
+        tracker.record_link_force(float(link_forces.max()) / self.substeps)
+        return StepMeasurement(self.cap_angle - start, c_flag, tracker)
+
+    def step_physics(self, substeps: int) -> None:
+        """Bare physics substeps without measurements."""
+        mujoco.mj_step(self.m, self.d, nstep=substeps)
+
+    def _cap_speed(self) -> float:
+        """Angular speed of the cap about its axis (the hinge's, plus the free bottle's about its own z)."""
+        speed = float(self.d.qvel[self.cap_dadr])
+        if self.stage == 2:
+            speed += float(self.d.qvel[self.free_dadr + 5])  # free joint: local angular velocity, z last
+        return speed
+
+    def _kicked(self, hand: MujocoHand) -> bool:
+        return bool(np.max(np.abs(self.d.qvel[hand.dadr])) > self.cfg.honesty.max_hand_joint_speed)
+
+    def _normal_forces(self, ids: np.ndarray) -> np.ndarray:
+        """[len(ids)] normal force (N) of contacts ``ids``."""
+        d = self.d
+        if self.cfg.mujoco.cone == "elliptic":
+            return d.efc_force[d.contact.efc_address[ids]].copy()  # the normal row comes first
+        out, wrench = np.zeros(len(ids)), np.zeros(6)
+        for k, i in enumerate(ids):
+            mujoco.mj_contactForce(self.m, d, int(i), wrench)
+            out[k] = wrench[0]
+        return out
+
+    def _hand_bottle_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """[n, 3] (contact id, hand geom, bottle geom) of hand-bottle contacts and their distances [n]."""
+        d = self.d
+        if not d.ncon:
+            return _NO_PAIRS, _NO_DISTANCES
+        geoms = d.contact.geom  # [ncon, 2]
+        g1, g2 = geoms[:, 0], geoms[:, 1]
+        first = (self.geom_side[g1] > 0) & (self.geom_part[g2] > 0)
+        second = (self.geom_side[g2] > 0) & (self.geom_part[g1] > 0)
+        ids = np.flatnonzero(first | second)
+        hand = np.where(first[ids], g1[ids], g2[ids])
+        part = np.where(first[ids], g2[ids], g1[ids])
+        return np.stack([ids, hand, part], axis=1), d.contact.dist[ids].copy()
+
+    def _contacts(self, moving: bool) -> Contacts:
+        """This substep's hand-bottle contacts; hand point velocities only when the cap is ``moving``."""
+        pairs, dist = self._hand_bottle_pairs()
+        if not len(pairs):
+            return NO_CONTACTS
+        ids, hand, part = pairs.T
+        position = self.d.contact.pos[ids]  # [n, 3]
+        on_cap = self.geom_part[part] == PART_CAP  # [n]
+        velocity = np.zeros_like(position)
+        if moving and on_cap.any():
+            velocity[on_cap] = self._point_velocities(self.geom_body[hand[on_cap]], position[on_cap])
+        return Contacts(
+            self.geom_side[hand] - 1,
+            self.geom_link[hand],
+            on_cap,
+            position,
+            velocity,
+            self._normal_forces(ids),
+            np.maximum(-dist, 0.0),
+        )
+
+    def _point_velocities(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """[n, 3] world velocities of ``points`` [n, 3] fixed to ``bodies`` [n]."""
+        out, twist = np.empty_like(points), np.zeros(6)
+        for k, (body, point) in enumerate(zip(bodies, points, strict=True)):
+            mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, int(body), twist, 0)
+            (wx, wy, wz), (rx, ry, rz) = twist[:3], point - self.d.xpos[body]
+            out[k] = twist[3:] + (wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx)  # v + w x r
+        return out
+
+    def tactile_forces(self, side: str) -> np.ndarray:
+        """[20] summed normal force (N) on each of a hand's sensors from contacts with other bodies."""
+        d, out = self.d, np.zeros(len(TACTILE_SENSORS))
+        if not d.ncon:
+            return out
+        code = SIDES.index(side) + 1
+        geoms = d.contact.geom[: d.ncon]  # [ncon, 2]
+        sides = self.geom_side[geoms]  # [ncon, 2]
+        hand = self.right if side == "right" else self.left
+        for k in range(2):
+            mine = np.flatnonzero((sides[:, k] == code) & (sides[:, 1 - k] != code))
+            if not len(mine):
+                continue
+            forces = self._normal_forces(mine)
+            for i, force in zip(mine, forces, strict=True):
+                sensor = hand.sensor_of_body.get(self.geom_body[geoms[i, k]])
+                if sensor is not None:
+                    out[sensor] += force
+        return out
+
+    # ----- geometry queries ----------------------------------------------------------------------------
+    def bottle_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bottle frame origin (bottom centre, m) and orientation quaternion (x, y, z, w)."""
+        w, x, y, z = self.d.xquat[self.bottle_body]
+        return self.d.xpos[self.bottle_body].copy(), np.array([x, y, z, w])
+
+    def bottle_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bottle frame origin [3] (m) and rotation [3, 3]."""
+        d = self.d
+        return d.xpos[self.bottle_body].copy(), d.xmat[self.bottle_body].reshape(3, 3).copy()
+
+    def left_links_on_body(self) -> int:
+        """N_con: left-hand links touching the bottle body (not the cap)."""
+        pairs, _ = self._hand_bottle_pairs()
+        _, hand, part = pairs.T
+        left_on_body = (self.geom_side[hand] == 2) & (self.geom_part[part] == PART_BODY)
+        return len(np.unique(self.geom_link[hand[left_on_body]]))
+
+    def render(self, camera: HeadCamera, size: int) -> np.ndarray:
+        """[size, size, 3] uint8 RGB image of the head camera (the model's "head" camera, same pose)."""
+        if size < 16:
+            raise ValueError(f"image_size: expected at least 16 px, got {size}")
+        key = (self.bottle_index, size)
+        if key not in self._renderers:
+            context = getattr(mujoco.gl_context.GLContext, "__module__", "")
+            if "glfw" in context and not os.environ.get("DISPLAY"):
+                raise RuntimeError(
+                    "MuJoCo rendering: no screen, and mujoco was imported before MUJOCO_GL was set (it "
+                    "chose GLFW); set MUJOCO_GL=egl before the first import of mujoco (importing vtao_lib "
+                    "first does it)"
+                )
+            renderer = self._renderers[key] = mujoco.Renderer(self.m, size, size)
+            for flag in UNRENDERED:  # 190 -> 15 ms a 96 px frame on llvmpipe
+                renderer.scene.flags[flag] = 0
+        renderer = self._renderers[key]
+        renderer.update_scene(self.d, camera="head")
+        return renderer.render().copy()
+
+    def close(self) -> None:
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+        self._models.clear()
