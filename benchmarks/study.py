@@ -1,0 +1,287 @@
+"""One arm of the learnability study: a privileged learner, stage 1, on a wall-clock budget, resumable.
+
+An arm is a profile under ``config/study/<arm>.yaml`` (inheriting the default). The learner trains on
+(joint_pos, joint_vel, object_state) for ``--minutes`` of training wall time (evaluation excluded) or
+``--steps`` env steps, whichever comes first. Every ``learnability.eval_every`` steps it is evaluated by
+the study's protocol (deterministic, every seen bottle ``--episodes-per-bottle`` times at fixed reset
+seeds, the honesty gate unchanged, never the training signal), and a checkpoint is written; a rerun of the
+same arm and seed resumes from it. Curves land as they happen under ``--out``/<arm>/<seed>/:
+
+- ``curve.csv``: moving averages of the last 10 training episodes every 2,048 steps;
+- ``evals.csv``: one row per evaluation (steps, minutes, honest and raw success, cap angle, honesty);
+- ``summary.json``: the ladder (steps and minutes to the first honest success, to 30 %, to 60 %).
+
+    python benchmarks/study.py --arm honest_sac --seed 0 --minutes 40
+
+The arms run here stage 1 only; stage 2 from their weights is the next step of the study (issue 12).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecNormalize
+
+from vtao_lib.atomic import replacing, write_atomic
+from vtao_lib.config import load_config, to_dict
+from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
+from vtao_lib.rl.privileged import PRIVILEGED_KEYS, make_learner, make_vec_env, policy_action
+from vtao_lib.sim.env import BimanualBottleCapEnv
+
+ROOT = Path(__file__).resolve().parents[1]
+LOG_EVERY = 2048  # env steps between curve rows
+LADDER = (("first", 1e-9), ("30%", 0.30), ("60%", 0.60))  # rung name, honest evaluation success reached
+EVAL_SEED = 50_000  # reset seed of bottle b, episode k: EVAL_SEED + 100 * b + k (the same for every arm)
+EVAL_COLUMNS = (
+    "timesteps",
+    "train_minutes",
+    "honest_success",
+    "success",
+    "cap_angle",
+    "explained_fraction",
+    "max_penetration",
+    "max_contact_force",
+    "peak_cap_speed",
+    "left_links_on_body",
+    "bottles_honest",
+)
+CURVE_COLUMNS = (
+    "timesteps",
+    "train_minutes",
+    "episodes",
+    "success",
+    "honest_success",
+    "cap_angle",
+    "explained_fraction",
+    "max_penetration",
+    "max_contact_force",
+    "honesty_breaks",
+)
+
+
+def evaluate_protocol(model, norm, cfg, stage: int, bottles: list[int], episodes_per_bottle: int) -> list:
+    """Deterministic episodes of every bottle at the study's fixed reset seeds; their summaries."""
+    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
+    summaries = []
+    try:
+        for bottle in bottles:
+            for k in range(episodes_per_bottle):
+                obs, _ = env.reset(seed=EVAL_SEED + 100 * bottle + k, options={"bottle": bottle})
+                done = False
+                while not done:
+                    obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
+                    done = terminated or truncated
+                summaries.append(info["episode_summary"])
+    finally:
+        env.close()
+    return summaries
+
+
+def eval_row(summaries: list[dict], timesteps: int, minutes: float) -> dict:
+    """One evaluation as a row of evals.csv."""
+    honest_bottles = sorted({s["bottle"] for s in summaries if s["honest_success"]})
+    return {
+        "timesteps": timesteps,
+        "train_minutes": round(minutes, 3),
+        **window_means(summaries),
+        "left_links_on_body": float(np.mean([s["left_links_on_body"] for s in summaries])),
+        "bottles_honest": " ".join(map(str, honest_bottles)),
+    }
+
+
+def ladder(evals: pd.DataFrame) -> dict:
+    """Steps and training minutes at which honest evaluation success first reached each rung."""
+    out = {}
+    for name, level in LADDER:
+        hit = evals[evals["honest_success"] >= level]
+        out[name] = (
+            {"timesteps": int(hit["timesteps"].iloc[0]), "train_minutes": float(hit["train_minutes"].iloc[0])}
+            if len(hit)
+            else None
+        )
+    return out
+
+
+class StudyCallback(BaseCallback):
+    """Curve rows, periodic protocol evaluations with checkpoints, and the wall-clock budget."""
+
+    def __init__(self, run, budget_s: float, max_steps: int):
+        super().__init__()
+        self.run, self.budget_s, self.max_steps = run, budget_s, max_steps
+        self.window: list[dict] = []
+        self.episodes = 0
+        self.breaks = 0
+        self._next_log = self._next_eval = 0
+        self._clock = 0.0
+
+    def _on_training_start(self) -> None:
+        self._clock = time.perf_counter()
+        self._next_log = self.num_timesteps + LOG_EVERY
+        self._next_eval = self.num_timesteps + self.run.cfg.learnability.eval_every
+
+    def _tick(self) -> float:
+        now = time.perf_counter()
+        self.run.train_s += now - self._clock
+        self._clock = now
+        return self.run.train_s
+
+    def _on_step(self) -> bool:
+        for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
+            if done and "episode_summary" in info:
+                self.window = [*self.window[-(WINDOW - 1) :], info["episode_summary"]]
+                self.episodes += 1
+                self.breaks += int(info["episode_summary"]["honesty_break"])
+        if self.num_timesteps >= self._next_log:
+            self._next_log += LOG_EVERY
+            row = {
+                "timesteps": self.num_timesteps,
+                "train_minutes": round(self._tick() / 60, 3),
+                "episodes": self.episodes,
+                **window_means(self.window),
+                "honesty_breaks": self.breaks,
+            }
+            append_csv_row(self.run.dir / "curve.csv", row, CURVE_COLUMNS)
+        if self.num_timesteps >= self._next_eval:
+            self._next_eval += self.run.cfg.learnability.eval_every
+            self._tick()
+            self.run.evaluate_and_checkpoint(self.model, self.num_timesteps)
+            self._clock = time.perf_counter()  # evaluation time is not training time
+        return self._tick() < self.budget_s and self.num_timesteps < self.max_steps
+
+
+class ArmRun:
+    """Paths, checkpoint and resume of one (arm, seed) run."""
+
+    def __init__(self, config: Path, seed: int, out: Path, artifacts: Path, episodes_per_bottle: int):
+        self.arm, self.seed, self.episodes_per_bottle = config.stem, seed, episodes_per_bottle
+        self.cfg = load_config(config)
+        self.dir = out / self.arm / str(seed)
+        self.ckpt = artifacts / self.arm / str(seed)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.ckpt.mkdir(parents=True, exist_ok=True)
+        self.train_s = 0.0
+        self.norm: VecNormalize | None = None
+
+    def identity(self) -> dict:
+        return {
+            "arm": self.arm,
+            "seed": self.seed,
+            "config": to_dict(self.cfg),
+            "episodes_per_bottle": self.episodes_per_bottle,
+        }
+
+    def build(self):
+        """A new learner, or the checkpointed one when its identity matches; CSVs trimmed to it."""
+        lc = self.cfg.learnability
+        venv = make_vec_env(self.cfg, 1, lc.n_envs, self.seed, training_signal=True)
+        state_path = self.ckpt / "state.json"
+        state = json.loads(state_path.read_text()) if state_path.exists() else None
+        if state is not None and state["identity"] == json.loads(json.dumps(self.identity(), default=float)):
+            self.norm = VecNormalize.load(str(self.ckpt / "vecnormalize.pkl"), venv)
+            algo = SAC if lc.algorithm == "sac" else PPO
+            model = algo.load(str(self.ckpt / "model.zip"), env=self.norm, device="cpu")
+            resumed = f"[resume] {self.arm}/{self.seed} at {state['timesteps']} steps"
+            if lc.algorithm == "sac":
+                model.load_replay_buffer(str(self.ckpt / "replay_buffer.pkl"))
+                resumed += f", {model.replay_buffer.size()} transitions in the replay buffer"
+            self.train_s = state["train_s"]
+            self._trim(state["timesteps"])
+            print(resumed, file=sys.stderr, flush=True)
+            return model
+        for name in ("curve.csv", "evals.csv"):
+            (self.dir / name).unlink(missing_ok=True)
+        self.norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
+        return make_learner(self.norm, lc, self.seed)
+
+    def _trim(self, timesteps: int) -> None:
+        for name in ("curve.csv", "evals.csv"):
+            path = self.dir / name
+            if path.exists():
+                table = pd.read_csv(path)
+                _write_text(path, table[table["timesteps"] <= timesteps].to_csv(index=False))
+
+    def evaluate_and_checkpoint(self, model, timesteps: int) -> dict:
+        seen = list(self.cfg.bottles.seen)
+        self.norm.training = False
+        summaries = evaluate_protocol(model, self.norm, self.cfg, 1, seen, self.episodes_per_bottle)
+        self.norm.training = True
+        row = eval_row(summaries, timesteps, self.train_s / 60)
+        append_csv_row(self.dir / "evals.csv", row, EVAL_COLUMNS)
+        print(f"[eval] {self.arm}/{self.seed} {json.dumps(row, default=float)}", file=sys.stderr, flush=True)
+        with replacing(self.ckpt / "model.zip") as tmp:
+            model.save(str(tmp))
+        with replacing(self.ckpt / "vecnormalize.pkl") as tmp:
+            self.norm.save(str(tmp))
+        if isinstance(model, SAC):
+            with replacing(self.ckpt / "replay_buffer.pkl") as tmp:
+                model.save_replay_buffer(str(tmp))
+        state = {"identity": self.identity(), "timesteps": timesteps, "train_s": self.train_s}
+        _write_text(self.ckpt / "state.json", json.dumps(state, default=float))
+        self.write_summary()
+        return row
+
+    def write_summary(self) -> None:
+        evals = pd.read_csv(self.dir / "evals.csv")
+        last = evals.iloc[-1].to_dict()
+        curve = self.dir / "curve.csv"
+        speed = None
+        if curve.exists():
+            rows = pd.read_csv(curve)
+            if len(rows) > 1 and rows["train_minutes"].iloc[-1] > 0:
+                speed = float(rows["timesteps"].iloc[-1] / (60 * rows["train_minutes"].iloc[-1]))
+        summary = {
+            "arm": self.arm,
+            "seed": self.seed,
+            "algorithm": self.cfg.learnability.algorithm,
+            "backend": self.cfg.env.backend,
+            "timesteps": int(last["timesteps"]),
+            "train_minutes": float(last["train_minutes"]),
+            "steps_per_s": speed,
+            "final_eval": last,
+            "best_honest_success": float(evals["honest_success"].max()),
+            "ladder": ladder(evals),
+            "eval_episodes": len(self.cfg.bottles.seen) * self.episodes_per_bottle,
+        }
+        _write_text(self.dir / "summary.json", json.dumps(summary, indent=2, default=float))
+
+
+def _write_text(path: Path, text: str) -> None:
+    write_atomic(path, lambda f: f.write(text), binary=False)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    arm = parser.add_mutually_exclusive_group(required=True)
+    arm.add_argument("--arm", help="an arm of config/study/: <arm>.yaml")
+    arm.add_argument("--config", help="an arm's profile anywhere (its file name names the arm)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--minutes", type=float, default=40.0, help="training wall-time budget")
+    parser.add_argument("--steps", type=int, default=10**9, help="env-step budget")
+    parser.add_argument("--episodes-per-bottle", type=int, default=2)
+    parser.add_argument("--out", default=str(ROOT / "results/benchmarks/learnability"))
+    parser.add_argument("--artifacts", default=str(ROOT / "artifacts/study"))
+    args = parser.parse_args()
+    config = Path(args.config) if args.config else ROOT / "config" / "study" / f"{args.arm}.yaml"
+    run = ArmRun(config, args.seed, Path(args.out), Path(args.artifacts), args.episodes_per_bottle)
+    model = run.build()
+    if run.train_s < 60 * args.minutes and model.num_timesteps < args.steps:
+        callback = StudyCallback(run, 60 * args.minutes, args.steps)
+        model.learn(10**9, callback=callback, reset_num_timesteps=False, progress_bar=False)
+        run.evaluate_and_checkpoint(model, model.num_timesteps)
+    print((run.dir / "summary.json").read_text())
+
+
+if __name__ == "__main__":
+    torch.set_num_threads(1)  # two arms share the two cores
+    main()

@@ -1,0 +1,156 @@
+"""The learnability study side by side: every arm's curves, ladder and final evaluation, from its runs.
+
+Reads ``<runs>/<arm>/<seed>/{evals.csv,summary.json}`` (written by ``benchmarks/study.py``) and writes
+``learnability_study.csv`` (one row per arm and seed), ``learnability_study.md`` (the table and the ladder,
+means over seeds) and ``learnability_study.png`` (honest evaluation success against env steps and against
+training minutes, cap angle and explained share against env steps; mean over seeds, band from min to max).
+
+    python benchmarks/study_summary.py --runs results/benchmarks/learnability --out results/benchmarks
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from bench_common import write_text
+
+from vtao_lib.config import load_config
+from vtao_lib.figures import new_figure, save_png
+
+ROOT = Path(__file__).resolve().parents[1]
+FIGURE_PX = (1200, 800)
+RUNGS = ("first", "30%", "60%")
+
+
+def arm_settings(arm: str) -> dict:
+    """What distinguishes an arm: backend, learner, training signal."""
+    cfg = load_config(ROOT / "config" / "study" / f"{arm}.yaml")
+    signal = cfg.env.training_signal
+    parts = [
+        name
+        for name, on in (("terminate", signal.terminate_on_break), ("explained", signal.pay_explained_only))
+        if on
+    ]
+    return {
+        "backend": cfg.env.backend,
+        "algorithm": cfg.learnability.algorithm,
+        "training_signal": "+".join(parts) or "paper",
+    }
+
+
+def collect(runs: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(one row per arm and seed, every evaluation row with its arm and seed)."""
+    rows, evals = [], []
+    for summary_path in sorted(runs.glob("*/*/summary.json")):
+        summary = json.loads(summary_path.read_text())
+        arm, seed = summary["arm"], summary["seed"]
+        table = pd.read_csv(summary_path.with_name("evals.csv")).assign(arm=arm, seed=seed)
+        evals.append(table)
+        final = summary["final_eval"]
+        row = {
+            "arm": arm,
+            "seed": seed,
+            **arm_settings(arm),
+            "timesteps": summary["timesteps"],
+            "train_minutes": round(summary["train_minutes"], 1),
+            "steps_per_s": summary["steps_per_s"],
+            "final_honest_success": final["honest_success"],
+            "best_honest_success": summary["best_honest_success"],
+            "final_success": final["success"],
+            "cap_angle": final["cap_angle"],
+            "explained_fraction": final["explained_fraction"],
+            "max_penetration_mm": 1000 * final["max_penetration"],
+            "max_contact_force": final["max_contact_force"],
+            "left_links_on_body": final["left_links_on_body"],
+        }
+        for rung in RUNGS:
+            hit = summary["ladder"][rung]
+            row[f"steps_to_{rung}"] = hit["timesteps"] if hit else None
+            row[f"minutes_to_{rung}"] = hit["train_minutes"] if hit else None
+        rows.append(row)
+    if not rows:
+        raise SystemExit(f"no study runs under {runs} (expected <arm>/<seed>/summary.json)")
+    return pd.DataFrame(rows), pd.concat(evals, ignore_index=True)
+
+
+def markdown(table: pd.DataFrame) -> str:
+    """The table of arms (means over seeds) and what each reached."""
+    lines = [
+        "| arm | backend | learner | training signal | seeds | env steps | train min | steps/s "
+        "| honest (final / best) | raw | cap angle (rad) | explained | pen. (mm) | force (N) "
+        "| left links on body | first honest success |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for arm, group in table.groupby("arm", sort=False):
+        first = group.iloc[0]
+        hit = group["steps_to_first"].dropna()
+        ladder = (
+            f"{int(hit.min()):,} steps ({group['minutes_to_first'].dropna().min():.0f} min)"
+            if len(hit)
+            else "none"
+        )
+        speed = group["steps_per_s"].dropna()
+        lines.append(
+            f"| {arm} | {first.backend} | {first.algorithm} | {first.training_signal} | {len(group)} "
+            f"| {group.timesteps.mean():,.0f} | {group.train_minutes.mean():.0f} "
+            f"| {f'{speed.mean():.0f}' if len(speed) else '-'} "
+            f"| {group.final_honest_success.mean():.0%} / {group.best_honest_success.max():.0%} "
+            f"| {group.final_success.mean():.0%} | {group.cap_angle.mean():.2f} "
+            f"| {group.explained_fraction.mean():.2f} "
+            f"| {group.max_penetration_mm.mean():.1f} | {group.max_contact_force.mean():.1f} "
+            f"| {group.left_links_on_body.mean():.1f} | {ladder} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot(evals: pd.DataFrame, path: Path) -> Path:
+    fig = new_figure(FIGURE_PX)
+    axes = fig.subplots(2, 2).ravel()
+    panels = (
+        ("timesteps", "honest_success", "honest evaluation success"),
+        ("train_minutes", "honest_success", "honest evaluation success"),
+        ("timesteps", "cap_angle", "evaluation cap angle at episode end (rad)"),
+        ("timesteps", "explained_fraction", "explained share of the rotation"),
+    )
+    for ax, (x, y, label) in zip(axes, panels, strict=True):
+        for arm, group in evals.groupby("arm", sort=True):
+            stats = group.groupby(x if x == "timesteps" else "timesteps")
+            xs = stats[x].mean().to_numpy()
+            ax.plot(xs, stats[y].mean().to_numpy(), label=arm)
+            ax.fill_between(xs, stats[y].min().to_numpy(), stats[y].max().to_numpy(), alpha=0.15)
+        ax.set_xlabel("env steps" if x == "timesteps" else "training minutes")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].axhline(0.6, color="k", ls="--", lw=0.8)
+    axes[1].axhline(0.6, color="k", ls="--", lw=0.8)
+    axes[2].axhline(4.0, color="k", ls=":", lw=0.8)
+    axes[3].axhline(0.8, color="k", ls=":", lw=0.8)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(
+        "Learnability study, stage 1: deterministic evaluation on the 10 seen bottles (dashed: 60 % target)"
+    )
+    return save_png(fig, path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--runs", default=str(ROOT / "results/benchmarks/learnability"))
+    parser.add_argument("--out", default=str(ROOT / "results/benchmarks"))
+    args = parser.parse_args()
+    table, evals = collect(Path(args.runs))
+    out = Path(args.out)
+    write_text(out / "learnability_study.csv", table.to_csv(index=False))
+    write_text(out / "learnability_study.md", markdown(table))
+    plot(evals, out / "learnability_study.png")
+    print(markdown(table))
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()

@@ -1,0 +1,125 @@
+"""The learnability study's machinery: honesty-aware training, arm configs, and tiny resumable arm runs."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from vtao_lib.config import load_config
+from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty
+
+ROOT = Path(__file__).resolve().parents[1]
+ARMS = sorted((ROOT / "config" / "study").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("arm", ARMS, ids=[a.stem for a in ARMS])
+def test_every_arm_config_resolves_and_keeps_the_definitions(arm):
+    cfg, default = load_config(arm), load_config()
+    assert cfg.env.reward == default.env.reward and cfg.env.honesty == default.env.honesty
+    assert cfg.bottles == default.bottles
+
+
+def _step(explained=0.0, unexplained=0.0, penetration=0.0, force=0.0) -> HonestyTracker:
+    tracker = HonestyTracker(explained=explained, unexplained=unexplained, max_penetration=penetration)
+    tracker.record_link_force(force)
+    return tracker
+
+
+@pytest.mark.parametrize(
+    ("step", "breaks"),
+    [
+        (_step(explained=0.3), False),
+        (_step(penetration=0.0049, force=19.9), False),  # just inside the gate's limits
+        (_step(penetration=0.005), True),
+        (_step(force=20.0), True),
+        (_step(explained=0.02, unexplained=0.03), True),  # 60 % of 0.05 rad unexplained
+        (_step(explained=0.05, unexplained=0.02), False),  # 29 % unexplained
+        (_step(unexplained=0.009), False),  # below break_min_rotation (0.01 rad)
+        (_step(explained=0.1, unexplained=-0.2), True),  # signs do not cancel: 67 % unexplained
+    ],
+)
+def test_breaks_honesty_by_hand(step, breaks):
+    cfg = load_config().env
+    assert breaks_honesty(step, cfg.honesty, cfg.training_signal) is breaks
+
+
+def _spun_cap_step(training_signal: bool):
+    """One control step of a stage-1 MuJoCo env with the hands lifted away and a torque spinning the cap."""
+    import mujoco
+
+    cfg = load_config(ROOT / "config" / "study" / "honest_sac_mujoco.yaml")
+    env = BimanualBottleCapEnv(stage=1, obs_keys=("joint_pos",), config=cfg, training_signal=training_signal)
+    try:
+        env.reset(seed=0, options={"bottle": 0})
+        scene = env.scene
+        for hand in (scene.right, scene.left):
+            pos, rot = hand.root_frame()
+            hand.set_root_pose(pos + np.array([0.0, 0.0, 1.0]), rot)
+        mujoco.mj_forward(scene.m, scene.d)
+        scene.d.qfrc_applied[scene.cap_dadr] = 0.08  # N·m, above the cap's 0.05 N·m friction
+        _, reward, terminated, _, info = env.step(np.zeros(46))
+        return reward, terminated, info
+    finally:
+        env.close()
+
+
+def test_honesty_aware_training_pays_nothing_for_a_spin_no_hand_explains_and_ends_the_episode():
+    _, terminated, info = _spun_cap_step(training_signal=True)
+    assert info["cap_angle"] > 0.1 and info["honesty_break"] and terminated
+    assert info["reward_terms"]["right_angle"] == 0.0  # alpha3 * min(explained rotation = 0, 4)
+    # The same step in an evaluation env: the paper's reward pays for the angle, and the episode goes on.
+    _, terminated, info = _spun_cap_step(training_signal=False)
+    assert info["honesty_break"] and not terminated
+    assert info["reward_terms"]["right_angle"] == pytest.approx(0.5 * min(info["cap_angle"], 4.0))
+
+
+def _tiny_arm(tmp_path: Path, base: str, **learnability) -> Path:
+    lines = [f"inherit: {ROOT / 'config' / 'study' / base}", "env:", "  episode_length: 8",
+             "bottles:", "  seen: [0, 1]", "learnability:"]  # fmt: skip
+    lines += [f"  {key}: {value}" for key, value in learnability.items()]
+    path = tmp_path / f"tiny_{base}"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _run(config: Path, tmp_path: Path, steps: int) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, str(ROOT / "benchmarks" / "study.py"), "--config", str(config), "--steps", str(steps),
+           "--episodes-per-bottle", "1", "--out", str(tmp_path / "runs"), "--artifacts", str(tmp_path / "ckpt")]  # fmt: skip
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return run
+
+
+@pytest.mark.parametrize(
+    ("base", "settings"),
+    [
+        (
+            "honest_sac_mujoco.yaml",
+            {"eval_every": 64, "learning_starts": 16, "batch_size": 16, "buffer_size": 500},
+        ),
+        ("honest_ppo_mujoco.yaml", {"eval_every": 64, "n_steps": 32, "batch_size": 16, "n_epochs": 1}),
+    ],
+    ids=["sac", "ppo"],
+)
+def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
+    config = _tiny_arm(tmp_path, base, **settings)
+    first = _run(config, tmp_path, 100)
+    summary = json.loads(first.stdout)
+    run_dir = tmp_path / "runs" / config.stem / "0"
+    evals = pd.read_csv(run_dir / "evals.csv")
+    assert list(evals.timesteps)[0] == 64 and evals.timesteps.iloc[-1] == summary["timesteps"] >= 100
+    assert set(summary["ladder"]) == {"first", "30%", "60%"} and summary["eval_episodes"] == 2
+    assert summary["backend"] == "mujoco"
+    # A second run with a larger budget resumes from the checkpoint (and its replay buffer) instead of restarting.
+    second = _run(config, tmp_path, 200)
+    assert f"[resume] {config.stem}/0 at {summary['timesteps']} steps" in second.stderr
+    if "sac" in base:
+        assert "transitions in the replay buffer" in second.stderr
+    resumed = pd.read_csv(run_dir / "evals.csv")
+    assert resumed.timesteps.is_monotonic_increasing and resumed.timesteps.iloc[-1] >= 200
+    assert list(resumed.timesteps[: len(evals)]) == list(evals.timesteps)
