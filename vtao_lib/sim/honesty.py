@@ -35,12 +35,13 @@ def axial_speed(
     radial = points - axis_point  # [N, 3]
     radial = radial - (radial @ axis)[:, None] * axis  # [N, 3] perpendicular to the axis
     r2 = (radial * radial).sum(axis=1)  # [N]
-    ax, ay, az = axis
-    rx, ry, rz = radial.T  # [N] each
-    tangential = np.stack([ay * rz - az * ry, az * rx - ax * rz, ax * ry - ay * rx], axis=1)  # axis x radial
-    with np.errstate(divide="ignore", invalid="ignore"):
-        omega = (velocities * tangential).sum(axis=1) / r2
-    return np.where(r2 > 1e-10, omega, 0.0)
+    # v . (axis x r) = axis . (r x v): the angular momentum-like triple product, per point
+    (rx, ry, rz), (vx, vy, vz) = radial.T, velocities.T
+    turning = (
+        axis[0] * (ry * vz - rz * vy) + axis[1] * (rz * vx - rx * vz) + axis[2] * (rx * vy - ry * vx)
+    )  # [N]
+    on_axis = r2 <= 1e-10
+    return np.where(on_axis, 0.0, turning / np.where(on_axis, 1.0, r2))
 
 
 def rotation_explained(

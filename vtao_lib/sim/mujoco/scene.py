@@ -46,6 +46,7 @@ from vtao_lib.sim.targets import ACTUATED, next_base_targets, next_joint_targets
 
 PART_NONE, PART_BODY, PART_CAP = 0, 1, 2
 _NO_PAIRS, _NO_DISTANCES = np.zeros((0, 3), int), np.zeros(0)
+NOT_KICKED = np.zeros(2, bool)
 UNRENDERED = [
     getattr(mujoco.mjtRndFlag, f"mjRND_{name}") for name in ("SHADOW", "REFLECTION", "SKYBOX", "FOG", "HAZE")
 ]
@@ -188,6 +189,10 @@ class MujocoScene(SceneGeometry):
                 self.geom_part[g] = PART_BODY
             elif body == cap:
                 self.geom_part[g] = PART_CAP
+        hand, part = self.geom_side > 0, self.geom_part > 0
+        self.pair_code = (hand[:, None] & part[None, :]).astype(np.int8)  # [ngeom, ngeom] 1: (hand, bottle)
+        self.pair_code += 2 * (part[:, None] & hand[None, :])  # 2: (bottle, hand)
+        self.hand_dadr = np.stack([self.right.dadr, self.left.dadr])  # [2, 24]
         self.cap_qadr = m.joint("cap_joint").qposadr[0]
         self.cap_dadr = m.joint("cap_joint").dofadr[0]
         self.bottle_body = bottle
@@ -252,8 +257,8 @@ class MujocoScene(SceneGeometry):
             after = float(d.qpos[self.cap_qadr])
             d_theta = after - before
             moving = abs(d_theta) > 1e-9  # the hand velocities, kicks and the axis matter only then
-            kicked = np.array([moving and self._kicked(h) for h in (self.right, self.left)])
-            axis_point, axis = (self.cap_axis_point(), self.cap_axis()) if moving else (None, None)
+            kicked = self._kicked() if moving else NOT_KICKED
+            axis_point, axis = self._cap_axis() if moving else (None, None)
             c_flag |= measure_substep(
                 d_theta,
                 self._cap_speed(),
@@ -274,6 +279,12 @@ class MujocoScene(SceneGeometry):
         """Bare physics substeps without measurements."""
         mujoco.mj_step(self.m, self.d, nstep=substeps)
 
+    def _cap_axis(self) -> tuple[np.ndarray, np.ndarray]:
+        """A world point on the cap axis [3] and its direction [3], from one read of the bottle frame."""
+        d, body = self.d, self.bottle_body
+        rot = d.xmat[body].reshape(3, 3)
+        return d.xpos[body] + rot @ self.bottle.cap_joint_xyz, rot[:, 2].copy()
+
     def _cap_speed(self) -> float:
         """Angular speed of the cap about its axis (the hinge's, plus the free bottle's about its own z)."""
         speed = float(self.d.qvel[self.cap_dadr])
@@ -281,8 +292,9 @@ class MujocoScene(SceneGeometry):
             speed += float(self.d.qvel[self.free_dadr + 5])  # free joint: local angular velocity, z last
         return speed
 
-    def _kicked(self, hand: MujocoHand) -> bool:
-        return bool(np.max(np.abs(self.d.qvel[hand.dadr])) > self.cfg.honesty.max_hand_joint_speed)
+    def _kicked(self) -> np.ndarray:
+        """[2] bool: a joint of the right / left hand moves faster than its motors can drive it."""
+        return np.abs(self.d.qvel[self.hand_dadr]).max(axis=1) > self.cfg.honesty.max_hand_joint_speed
 
     def _normal_forces(self, ids: np.ndarray) -> np.ndarray:
         """[len(ids)] normal force (N) of contacts ``ids``."""
@@ -300,14 +312,16 @@ class MujocoScene(SceneGeometry):
         d = self.d
         if not d.ncon:
             return _NO_PAIRS, _NO_DISTANCES
-        geoms = d.contact.geom  # [ncon, 2]
-        g1, g2 = geoms[:, 0], geoms[:, 1]
-        first = (self.geom_side[g1] > 0) & (self.geom_part[g2] > 0)
-        second = (self.geom_side[g2] > 0) & (self.geom_part[g1] > 0)
-        ids = np.flatnonzero(first | second)
-        hand = np.where(first[ids], g1[ids], g2[ids])
-        part = np.where(first[ids], g2[ids], g1[ids])
-        return np.stack([ids, hand, part], axis=1), d.contact.dist[ids].copy()
+        contact = d.contact
+        geoms = contact.geom  # [ncon, 2]
+        codes = self.pair_code[geoms[:, 0], geoms[:, 1]]  # [ncon]
+        ids = np.flatnonzero(codes)
+        if not len(ids):
+            return _NO_PAIRS, _NO_DISTANCES
+        pairs = geoms[ids]  # [n, 2]
+        hand_first = codes[ids] == 1
+        hand = np.where(hand_first, pairs[:, 0], pairs[:, 1])
+        return np.stack([ids, hand, pairs.sum(axis=1) - hand], axis=1), contact.dist[ids]
 
     def _contacts(self, moving: bool) -> Contacts:
         """This substep's hand-bottle contacts; hand point velocities only when the cap is ``moving``."""
@@ -331,12 +345,13 @@ class MujocoScene(SceneGeometry):
         )
 
     def _point_velocities(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """[n, 3] world velocities of ``points`` [n, 3] fixed to ``bodies`` [n]."""
+        """[n, 3] world velocities of ``points`` [n, 3] fixed to ``bodies`` [n] (``mj_objectVelocity``: the
+        body's angular and linear velocity at its frame origin, world axes; then v + w x r)."""
         out, twist = np.empty_like(points), np.zeros(6)
         for k, (body, point) in enumerate(zip(bodies, points, strict=True)):
             mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, int(body), twist, 0)
             (wx, wy, wz), (rx, ry, rz) = twist[:3], point - self.d.xpos[body]
-            out[k] = twist[3:] + (wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx)  # v + w x r
+            out[k] = twist[3:] + (wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx)
         return out
 
     def tactile_forces(self, side: str) -> np.ndarray:
