@@ -278,8 +278,9 @@ def _bottle_mask_pybullet(env, size: int) -> np.ndarray:
     cam = env.camera
     view = p.computeViewMatrix(cam.eye.tolist(), cam.target.tolist(), cam.up.tolist())
     proj = p.computeProjectionMatrixFOV(cam.fov_deg, 1.0, NEAR, FAR)
-    _, _, _, _, seg = p.getCameraImage(size, size, view, proj, renderer=p.ER_TINY_RENDERER,
-                                       physicsClientId=env.scene.client)  # fmt: skip
+    _, _, _, _, seg = p.getCameraImage(
+        size, size, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=env.scene.client
+    )
     return np.asarray(seg).reshape(size, size) == env.scene.bottle_id
 
 

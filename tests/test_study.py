@@ -79,8 +79,14 @@ def test_honesty_aware_training_pays_nothing_for_a_spin_no_hand_explains_and_end
 
 
 def _tiny_arm(tmp_path: Path, base: str, **learnability) -> Path:
-    lines = [f"inherit: {ROOT / 'config' / 'study' / base}", "env:", "  episode_length: 8",
-             "bottles:", "  seen: [0, 1]", "learnability:"]  # fmt: skip
+    lines = [
+        f"inherit: {ROOT / 'config' / 'study' / base}",
+        "env:",
+        "  episode_length: 8",
+        "bottles:",
+        "  seen: [0, 1]",
+        "learnability:",
+    ]
     lines += [f"  {key}: {value}" for key, value in learnability.items()]
     path = tmp_path / f"tiny_{base}"
     path.write_text("\n".join(lines) + "\n")
@@ -88,8 +94,20 @@ def _tiny_arm(tmp_path: Path, base: str, **learnability) -> Path:
 
 
 def _run(config: Path, tmp_path: Path, steps: int) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, str(ROOT / "benchmarks" / "study.py"), "--config", str(config), "--steps", str(steps),
-           "--episodes-per-bottle", "1", "--out", str(tmp_path / "runs"), "--artifacts", str(tmp_path / "ckpt")]  # fmt: skip
+    cmd = [
+        sys.executable,
+        str(ROOT / "benchmarks" / "study.py"),
+        "--config",
+        str(config),
+        "--steps",
+        str(steps),
+        "--episodes-per-bottle",
+        "1",
+        "--out",
+        str(tmp_path / "runs"),
+        "--artifacts",
+        str(tmp_path / "ckpt"),
+    ]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert run.returncode == 0, run.stderr[-3000:]
     return run
@@ -115,7 +133,7 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     assert list(evals.timesteps)[0] == 64 and evals.timesteps.iloc[-1] == summary["timesteps"] >= 100
     assert set(summary["ladder"]) == {"first", "30%", "60%"} and summary["eval_episodes"] == 2
     assert summary["backend"] == "mujoco"
-    # A second run with a larger budget resumes from the checkpoint (and its replay buffer) instead of restarting.
+    # A second run with a larger budget resumes from the checkpoint (and its replay buffer), not from scratch.
     second = _run(config, tmp_path, 200)
     assert f"[resume] {config.stem}/0 at {summary['timesteps']} steps" in second.stderr
     if "sac" in base:
