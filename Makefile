@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 CORES ?= 2
 CONFIG ?= config/default.yaml
 
-.PHONY: reproduce test lint format bench times learnability smoke dry-run clean-venv
+.PHONY: reproduce test lint format bench times learnability study study-summary smoke dry-run clean-venv
 
 $(STAMP): environment.lock pyproject.toml
 	rm -rf $(VENV)
@@ -53,6 +53,15 @@ times: $(STAMP)   # the workflow's benchmark: files summed per rule
 
 learnability: $(STAMP)   # about 50 min on 2 cores at the default scale
 	$(BIN)/python benchmarks/learnability.py --config $(CONFIG) --out artifacts/learnability
+
+ARM ?= honest_sac_mujoco
+SEED ?= 0
+MINUTES ?= 40
+study: $(STAMP)   # one arm of the learnability study (config/study/$(ARM).yaml); resumes where it stopped
+	$(BIN)/python benchmarks/study.py --arm $(ARM) --seed $(SEED) --minutes $(MINUTES)
+
+study-summary: $(STAMP)   # results/benchmarks/learnability_study.{csv,md,png} from every arm run so far
+	$(BIN)/python benchmarks/study_summary.py
 
 clean-venv:
 	rm -rf $(VENV)
