@@ -9,7 +9,8 @@ same arm and seed resumes from it. Curves land as they happen under ``--out``/<a
 
 - ``curve.csv``: moving averages of the last 10 training episodes every 2,048 steps;
 - ``evals.csv``: one row per evaluation (steps, minutes, honest and raw success, cap angle, honesty);
-- ``summary.json``: the ladder (steps and minutes to the first honest success, to 30 %, to 60 %).
+- ``summary.json``: the ladder (steps and minutes to the first honest success, to 30 %, to 60 %);
+- ``stage2_under_stage1.json``: the final policy with the bottle free: upright share, left links on it.
 
     python benchmarks/study.py --arm honest_sac --seed 0 --minutes 40
 
@@ -197,8 +198,12 @@ class ArmRun:
             self._trim(state["timesteps"])
             print(resumed, file=sys.stderr, flush=True)
             return model
-        for name in ("curve.csv", "evals.csv"):
-            (self.dir / name).unlink(missing_ok=True)
+        if (self.dir / "evals.csv").exists() or state is not None:
+            raise SystemExit(
+                f"{self.dir} (or {self.ckpt}) holds a run of another configuration of arm {self.arm!r}; "
+                "move it away (it is the record of that configuration) or give this one another --seed"
+            )
+        (self.dir / "curve.csv").unlink(missing_ok=True)  # the rows of a run that never reached evaluation
         self.norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
         return make_learner(self.norm, lc, self.seed)
 
@@ -229,6 +234,24 @@ class ArmRun:
         self.write_summary()
         return row
 
+    def stage2_check(self, model) -> dict:
+        """The final stage-1 policy with the bottle free (stage 2), one episode per seen bottle: does the
+        bottle stay upright, and how many left links hold it? Written to ``stage2_under_stage1.json``."""
+        seen = list(self.cfg.bottles.seen)
+        self.norm.training = False
+        summaries = evaluate_protocol(model, self.norm, self.cfg, 2, seen, 1)
+        result = {
+            "timesteps": int(model.num_timesteps),
+            "episodes": len(summaries),
+            "upright_share": float(np.mean([not s["bottle_fell"] for s in summaries])),
+            "mean_steps": float(np.mean([s["steps"] for s in summaries])),
+            "left_links_on_body": float(np.mean([s["left_links_on_body"] for s in summaries])),
+            "honest_success": float(np.mean([s["honest_success"] for s in summaries])),
+        }
+        _write_text(self.dir / "stage2_under_stage1.json", json.dumps(result, indent=2))
+        self.write_summary()
+        return result
+
     def write_summary(self) -> None:
         evals = pd.read_csv(self.dir / "evals.csv")
         last = evals.iloc[-1].to_dict()
@@ -251,6 +274,9 @@ class ArmRun:
             "ladder": ladder(evals),
             "eval_episodes": len(self.cfg.bottles.seen) * self.episodes_per_bottle,
         }
+        stage2 = self.dir / "stage2_under_stage1.json"
+        if stage2.exists():
+            summary["stage2_under_stage1"] = json.loads(stage2.read_text())
         _write_text(self.dir / "summary.json", json.dumps(summary, indent=2, default=float))
 
 
@@ -279,6 +305,9 @@ def main() -> None:
         callback = StudyCallback(run, 60 * args.minutes, args.steps)
         model.learn(10**9, callback=callback, reset_num_timesteps=False, progress_bar=False)
         run.evaluate_and_checkpoint(model, model.num_timesteps)
+    stage2 = run.dir / "stage2_under_stage1.json"
+    if not stage2.exists() or json.loads(stage2.read_text())["timesteps"] != model.num_timesteps:
+        run.stage2_check(model)
     print((run.dir / "summary.json").read_text())
 
 

@@ -133,6 +133,8 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     assert list(evals.timesteps)[0] == 64 and evals.timesteps.iloc[-1] == summary["timesteps"] >= 100
     assert set(summary["ladder"]) == {"first", "30%", "60%"} and summary["eval_episodes"] == 2
     assert summary["backend"] == "mujoco"
+    stage2 = summary["stage2_under_stage1"]
+    assert stage2["episodes"] == 2 and 0.0 <= stage2["upright_share"] <= 1.0 and stage2["mean_steps"] <= 8
     # A second run with a larger budget resumes from the checkpoint (and its replay buffer), not from scratch.
     second = _run(config, tmp_path, 200)
     assert f"[resume] {config.stem}/0 at {summary['timesteps']} steps" in second.stderr
@@ -141,3 +143,11 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     resumed = pd.read_csv(run_dir / "evals.csv")
     assert resumed.timesteps.is_monotonic_increasing and resumed.timesteps.iloc[-1] >= 200
     assert list(resumed.timesteps[: len(evals)]) == list(evals.timesteps)
+    # The same arm with another setting refuses to overwrite the record of the first.
+    config.write_text(config.read_text().replace("eval_every: 64", "eval_every: 96"))
+    before = (run_dir / "evals.csv").read_bytes()
+    cmd = [sys.executable, str(ROOT / "benchmarks" / "study.py"), "--config", str(config), "--steps", "300"]
+    cmd += ["--out", str(tmp_path / "runs"), "--artifacts", str(tmp_path / "ckpt")]
+    refused = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert refused.returncode != 0 and "another configuration" in refused.stderr
+    assert (run_dir / "evals.csv").read_bytes() == before
