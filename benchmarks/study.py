@@ -35,13 +35,11 @@ from stable_baselines3.common.vec_env import VecNormalize
 from vtao_lib.atomic import replacing, write_atomic
 from vtao_lib.config import load_config, to_dict
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
-from vtao_lib.rl.privileged import PRIVILEGED_KEYS, make_learner, make_vec_env, policy_action
-from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.rl.privileged import evaluate_protocol, make_learner, make_vec_env
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG_EVERY = 2048  # env steps between curve rows
 LADDER = (("first", 1e-9), ("30%", 0.30), ("60%", 0.60))  # rung name, honest evaluation success reached
-EVAL_SEED = 50_000  # reset seed of bottle b, episode k: EVAL_SEED + 100 * b + k (the same for every arm)
 EVAL_COLUMNS = (
     "timesteps",
     "train_minutes",
@@ -67,24 +65,6 @@ CURVE_COLUMNS = (
     "max_contact_force",
     "honesty_breaks",
 )
-
-
-def evaluate_protocol(model, norm, cfg, stage: int, bottles: list[int], episodes_per_bottle: int) -> list:
-    """Deterministic episodes of every bottle at the study's fixed reset seeds; their summaries."""
-    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
-    summaries = []
-    try:
-        for bottle in bottles:
-            for k in range(episodes_per_bottle):
-                obs, _ = env.reset(seed=EVAL_SEED + 100 * bottle + k, options={"bottle": bottle})
-                done = False
-                while not done:
-                    obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
-                    done = terminated or truncated
-                summaries.append(info["episode_summary"])
-    finally:
-        env.close()
-    return summaries
 
 
 def eval_row(summaries: list[dict], timesteps: int, minutes: float) -> dict:

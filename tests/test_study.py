@@ -135,6 +135,21 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     assert summary["backend"] == "mujoco"
     stage2 = summary["stage2_under_stage1"]
     assert stage2["episodes"] == 2 and 0.0 <= stage2["upright_share"] <= 1.0 and stage2["mean_steps"] <= 8
+    if "sac" in base:  # the replay command on the run's checkpoint
+        strip = tmp_path / "strip.png"
+        cmd = [sys.executable, "-m", "vtao_lib.rl.replay", str(tmp_path / "ckpt" / config.stem / "0")]
+        replayed = subprocess.run(
+            cmd + ["--episodes", "3", "--strip", str(strip)],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            cwd=tmp_path,
+        )
+        assert replayed.returncode == 0, replayed.stderr[-3000:]
+        lines = [line for line in replayed.stdout.splitlines() if line.startswith("bottle")]
+        assert [line.split()[1] for line in lines] == ["0", "1", "0"]  # the seen bottles in turn
+        assert all("explained" in line and "penetration" in line and "force" in line for line in lines)
+        assert strip.stat().st_size > 1000
     # A second run with a larger budget resumes from the checkpoint (and its replay buffer), not from scratch.
     second = _run(config, tmp_path, 200)
     assert f"[resume] {config.stem}/0 at {summary['timesteps']} steps" in second.stderr

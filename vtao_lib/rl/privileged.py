@@ -119,6 +119,34 @@ def evaluate(
     return summaries
 
 
+EVAL_SEED = 50_000  # reset seed of bottle b, episode k: EVAL_SEED + 100 * b + k (the same for every arm)
+
+
+def evaluate_protocol(
+    model: BaseAlgorithm,
+    norm: VecNormalize,
+    cfg: Config,
+    stage: int,
+    bottles: list[int],
+    episodes_per_bottle: int,
+) -> list[dict]:
+    """Deterministic episodes of every bottle at the study's fixed reset seeds; their summaries."""
+    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
+    summaries = []
+    try:
+        for bottle in bottles:
+            for k in range(episodes_per_bottle):
+                obs, _ = env.reset(seed=EVAL_SEED + 100 * bottle + k, options={"bottle": bottle})
+                done = False
+                while not done:
+                    obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
+                    done = terminated or truncated
+                summaries.append(info["episode_summary"])
+    finally:
+        env.close()
+    return summaries
+
+
 def rollout_frames(
     model: BaseAlgorithm, norm: VecNormalize, cfg: Config, stage: int, n_frames: int, seed: int
 ):

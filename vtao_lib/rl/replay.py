@@ -1,0 +1,90 @@
+"""Replay a privileged policy of the learnability study: what each episode did, and a strip of its frames.
+
+    python -m vtao_lib.rl.replay artifacts/study/honest_sac_mujoco/0 --episodes 20
+
+``policy`` is a run folder of ``benchmarks/study.py`` (``model.zip``, ``vecnormalize.pkl`` and
+``state.json``, whose configuration is the run's) or a model zip beside those files. Episodes are
+deterministic, on the seen bottles in turn at the study's evaluation seeds; one line each: bottle, steps,
+cap angle, explained share, penetration, control-step force, success and honest success. ``--strip``
+renders the first episode as a row of head-camera frames.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.vec_env import VecNormalize
+
+from vtao_lib.config import Config, config_from_dict, load_config
+from vtao_lib.rl.curves import frame_strip
+from vtao_lib.rl.privileged import EVAL_SEED, evaluate_protocol, make_vec_env, rollout_frames
+
+
+def load_policy(path: Path, config: str | None):
+    """(model, normaliser, config) of a study run folder or of a model zip in one."""
+    folder = path if path.is_dir() else path.parent
+    model_path = path if path.is_file() else folder / "model.zip"
+    for needed in (model_path, folder / "vecnormalize.pkl"):
+        if not needed.is_file():
+            raise SystemExit(f"replay: {needed} is missing (expected a run folder of benchmarks/study.py)")
+    if config is not None:
+        cfg = load_config(config)
+    elif (folder / "state.json").is_file():
+        cfg = config_from_dict(json.loads((folder / "state.json").read_text())["identity"]["config"])
+    else:
+        raise SystemExit(f"replay: no state.json in {folder}; name the run's profile with --config")
+    algo = SAC if cfg.learnability.algorithm == "sac" else PPO
+    norm = VecNormalize.load(str(folder / "vecnormalize.pkl"), make_vec_env(cfg, 1, 1, 0))
+    norm.training = False
+    return algo.load(str(model_path), device="cpu"), norm, cfg
+
+
+def replay(model, norm, cfg: Config, stage: int, episodes: int) -> list[dict]:
+    """Summaries of ``episodes`` deterministic episodes: the study's protocol, bottle after bottle."""
+    bottles = list(cfg.bottles.seen)
+    per_bottle = -(-episodes // len(bottles))  # ceil
+    summaries = evaluate_protocol(model, norm, cfg, stage, bottles, per_bottle)  # bottle-major
+    order = [b * per_bottle + k for k in range(per_bottle) for b in range(len(bottles))]  # bottles in turn
+    return [summaries[i] for i in order[:episodes]]
+
+
+def episode_line(s: dict) -> str:
+    return (
+        f"bottle {s['bottle']:2d}  steps {s['steps']:3d}  cap {s['cap_angle']:+6.2f} rad  "
+        f"explained {s['explained_fraction']:5.2f}  penetration {1000 * s['max_penetration']:4.1f} mm  "
+        f"force {s['max_contact_force']:5.1f} N  success {int(s['success'])}  "
+        f"honest {int(s['honest_success'])}"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("policy", type=Path, help="run folder of benchmarks/study.py, or its model.zip")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--stage", type=int, choices=(1, 2), default=1)
+    parser.add_argument("--config", default=None, help="the run's profile (default: from state.json)")
+    parser.add_argument("--strip", type=Path, default=None, help="PNG of the first episode's frames")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes: expected a positive number, got {args.episodes}")
+    model, norm, cfg = load_policy(args.policy, args.config)
+    summaries = replay(model, norm, cfg, args.stage, args.episodes)
+    for s in summaries:
+        print(episode_line(s))
+    honest, raw = (np.mean([s[key] for s in summaries]) for key in ("honest_success", "success"))
+    print(f"{len(summaries)} episodes: {honest:.0%} honest, {raw:.0%} raw")
+    if args.strip is not None:
+        frames, captions = rollout_frames(model, norm, cfg, args.stage, 8, EVAL_SEED)
+        print(f"frames: {frame_strip(frames, captions, args.strip)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
