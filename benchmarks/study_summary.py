@@ -27,7 +27,7 @@ RUNGS = ("first", "30%", "60%")
 
 
 def arm_settings(arm: str) -> dict:
-    """What distinguishes an arm: backend, learner, training signal."""
+    """What distinguishes an arm: backend, learner, training signal, critic."""
     cfg = load_config(ROOT / "config" / "study" / f"{arm}.yaml")
     signal = cfg.env.training_signal
     parts = [
@@ -38,6 +38,7 @@ def arm_settings(arm: str) -> dict:
     return {
         "backend": cfg.env.backend,
         "algorithm": cfg.learnability.algorithm,
+        "critic": "asymmetric" if cfg.learnability.asymmetric_critic else "same inputs",
         "training_signal": "+".join(parts) or "paper",
     }
 
@@ -80,10 +81,10 @@ def collect(runs: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
 def markdown(table: pd.DataFrame) -> str:
     """The table of arms (means over seeds) and what each reached."""
     lines = [
-        "| arm | backend | learner | training signal | seeds | env steps | train min | steps/s "
+        "| arm | backend | learner | training signal | critic | seeds | env steps | train min | steps/s "
         "| honest (final / best) | raw | cap angle (rad) | explained | pen. (mm) | force (N) "
         "| left links on body | first honest success |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for arm, group in table.groupby("arm", sort=False):
         first = group.iloc[0]
@@ -95,7 +96,8 @@ def markdown(table: pd.DataFrame) -> str:
         )
         speed = group["steps_per_s"].dropna()
         lines.append(
-            f"| {arm} | {first.backend} | {first.algorithm} | {first.training_signal} | {len(group)} "
+            f"| {arm} | {first.backend} | {first.algorithm} | {first.training_signal} | {first.critic} "
+            f"| {len(group)} "
             f"| {group.timesteps.mean():,.0f} | {group.train_minutes.mean():.0f} "
             f"| {f'{speed.mean():.0f}' if len(speed) else '-'} "
             f"| {group.final_honest_success.mean():.0%} / {group.best_honest_success.max():.0%} "

@@ -85,6 +85,7 @@ bottles:
 
 learnability:
   algorithm: ppo
+  asymmetric_critic: false
   stage1_timesteps: 150000
   stage2_timesteps: 100000
   n_envs: 2

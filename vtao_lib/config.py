@@ -162,6 +162,7 @@ class LearnabilityConfig:
     """Privileged-state learner that settles whether the task is learnable (benchmarks/learnability.py)."""
 
     algorithm: str = _f(choices=("ppo", "sac"), doc="stable-baselines3 learner")
+    asymmetric_critic: bool = _f(doc="the critic also sees cap_state (cap angle, speed, fingertip distances)")
     stage1_timesteps: int = _f(lo=64, doc="environment steps of stage 1")
     stage2_timesteps: int = _f(lo=0, doc="environment steps of stage 2, from the stage-1 weights")
     n_envs: int = _f(lo=1, hi=256, doc="subprocess workers")

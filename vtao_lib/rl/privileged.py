@@ -14,9 +14,16 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from vtao_lib.config import Config, LearnabilityConfig
+from vtao_lib.rl.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
 from vtao_lib.sim.env import BimanualBottleCapEnv
 
 PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
+
+
+def observation_keys(cfg: Config) -> tuple[str, ...]:
+    """What the learner's envs observe: the privileged state, plus the critic's ``cap_state`` when the
+    learner has an asymmetric critic (``learnability.asymmetric_critic``)."""
+    return PRIVILEGED_KEYS + (CRITIC_ONLY_KEYS if cfg.learnability.asymmetric_critic else ())
 
 
 def with_substeps_scaled(cfg: Config, factor: int) -> Config:
@@ -33,7 +40,7 @@ def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: b
         env = BimanualBottleCapEnv(
             stage=stage,
             bottles=bottles,
-            obs_keys=PRIVILEGED_KEYS,
+            obs_keys=observation_keys(cfg),
             config=cfg,
             training_signal=training_signal,
         )
@@ -58,7 +65,7 @@ def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorit
     """The config's learner (``lc.algorithm``: PPO or SAC) with its learnability settings."""
     if lc.algorithm == "sac":
         return SAC(
-            "MultiInputPolicy",
+            AsymmetricSACPolicy if lc.asymmetric_critic else "MultiInputPolicy",
             venv,
             learning_rate=lc.learning_rate,
             buffer_size=lc.buffer_size,
@@ -71,7 +78,7 @@ def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorit
             verbose=0,
         )
     return PPO(
-        "MultiInputPolicy",
+        AsymmetricActorCriticPolicy if lc.asymmetric_critic else "MultiInputPolicy",
         venv,
         n_steps=lc.n_steps,
         batch_size=lc.batch_size,
@@ -104,7 +111,7 @@ def evaluate(
     bottles="seen",
 ):
     """Deterministic episodes in one env; returns their summaries (see the env's ``episode_summary``)."""
-    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
+    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=observation_keys(cfg), config=cfg)
     summaries = []
     try:
         for k in range(episodes):
@@ -131,7 +138,7 @@ def evaluate_protocol(
     episodes_per_bottle: int,
 ) -> list[dict]:
     """Deterministic episodes of every bottle at the study's fixed reset seeds; their summaries."""
-    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=PRIVILEGED_KEYS, config=cfg)
+    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=observation_keys(cfg), config=cfg)
     summaries = []
     try:
         for bottle in bottles:
@@ -152,7 +159,7 @@ def rollout_frames(
 ):
     """One deterministic episode on a seen bottle; ``n_frames`` evenly spaced ego frames and captions."""
     env = BimanualBottleCapEnv(
-        stage=stage, obs_keys=PRIVILEGED_KEYS, image_size=96, render_mode="rgb_array", config=cfg
+        stage=stage, obs_keys=observation_keys(cfg), image_size=96, render_mode="rgb_array", config=cfg
     )
     frames, captions = [], []
     keep = set(np.linspace(0, env.episode_length - 1, n_frames).round().astype(int).tolist())

@@ -57,8 +57,8 @@ def episode_line(s: dict) -> str:
     return (
         f"bottle {s['bottle']:2d}  steps {s['steps']:3d}  cap {s['cap_angle']:+6.2f} rad  "
         f"explained {s['explained_fraction']:5.2f}  penetration {1000 * s['max_penetration']:4.1f} mm  "
-        f"force {s['max_contact_force']:5.1f} N  success {int(s['success'])}  "
-        f"honest {int(s['honest_success'])}"
+        f"force {s['max_contact_force']:5.1f} N  left links {s['left_links_on_body']}  "
+        f"fell {int(s['bottle_fell'])}  success {int(s['success'])}  honest {int(s['honest_success'])}"
     )
 
 

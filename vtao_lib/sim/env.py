@@ -34,7 +34,8 @@ from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, honest_success
 from vtao_lib.sim.rewards import RewardInputs, quaternion_angle, reward_terms
 
-OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state", "base_pose")
+OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state", "base_pose", "cap_state")
+CAP_STATE_SPEED_BOUND = 10.0  # rad/s, the clip of the cap speed in ``cap_state``
 DEFAULT_OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state")
 ACTION_DIM = 46  # 20 right-hand joints, 20 left-hand joints, 6 left-hand base DoF
 
@@ -91,6 +92,7 @@ class BimanualBottleCapEnv(gym.Env):
         self.scene.load_bottle(index)
         self.scene.reset(self.np_random)
         self.t = 0
+        self.cap_speed = 0.0
         self.episode = HonestyTracker()
         q_right, _ = self.scene.right.joint_state()
         return self._observation(), self._info(self._quantities(0.0, False, q_right), {}, HonestyTracker())
@@ -103,6 +105,7 @@ class BimanualBottleCapEnv(gym.Env):
         q_right, _ = self.scene.right.joint_state()
         self.episode.merge(measured.tracker)
         quantities = self._quantities(measured.d_theta / self.control_dt, measured.c_flag, q_right)
+        self.cap_speed = quantities.v_c
         terms = reward_terms(self.stage, self._paid(quantities, measured.tracker), self.cfg.reward)
         honesty_break = breaks_honesty(measured.tracker, self.cfg.honesty, self.cfg.training_signal)
         obs = self._observation()
@@ -231,7 +234,25 @@ class BimanualBottleCapEnv(gym.Env):
             obs["object_state"] = self._object_state()
         if "base_pose" in self.obs_keys:
             obs["base_pose"] = scene.left.base_state().astype(np.float32)
+        if "cap_state" in self.obs_keys:
+            obs["cap_state"] = self._cap_state()
         return obs
+
+    def _cap_state(self) -> np.ndarray:
+        """[9] what the reward's angle and speed terms depend on (for a critic, never a paper policy): sin and
+        cos of the cap angle, the angle clipped to +-2 x angle_cap (rad), the control-step cap speed clipped
+        to +-10 rad/s, and the distances (m) of the 5 right fingertips to the cap's centre."""
+        scene, a_c = self.scene, self.scene.cap_angle
+        bound = 2.0 * self.cfg.reward.angle_cap
+        centre = scene.cap_axis_point() + 0.5 * scene.bottle.cap_height * scene.cap_axis()
+        tips = scene.right_fingertips(scene.right.joint_state()[0])  # [5, 3]
+        speed = np.clip(self.cap_speed, -CAP_STATE_SPEED_BOUND, CAP_STATE_SPEED_BOUND)
+        return np.concatenate(
+            [
+                [np.sin(a_c), np.cos(a_c), np.clip(a_c, -bound, bound), speed],
+                np.linalg.norm(tips - centre, axis=1),
+            ]
+        ).astype(np.float32)
 
     def _object_state(self) -> np.ndarray:
         """O [9]: bottle position and rotation vector in the camera frame, then width, height, depth."""
@@ -264,5 +285,7 @@ def _obs_space(key: str, image_size: int) -> spaces.Space:
     if key == "joint_vel":
         return spaces.Box(-np.inf, np.inf, (48,), np.float32)
     if key == "object_state":
+        return spaces.Box(-np.inf, np.inf, (9,), np.float32)
+    if key == "cap_state":
         return spaces.Box(-np.inf, np.inf, (9,), np.float32)
     return spaces.Box(-np.inf, np.inf, (6,), np.float32)  # base_pose

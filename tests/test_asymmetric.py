@@ -1,0 +1,74 @@
+"""The asymmetric critic: its extra inputs reach the value networks and never the policy."""
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.env_util import DummyVecEnv
+
+from vtao_lib.rl.asymmetric import AsymmetricActorCriticPolicy, AsymmetricSACPolicy, SubsetExtractor
+
+
+class _DictEnv:
+    """A tiny Dict-observation env: 'state' [3] for everyone, 'cap_state' [2] for critics only."""
+
+    observation_space = spaces.Dict(
+        {"state": spaces.Box(-1, 1, (3,), np.float32), "cap_state": spaces.Box(-1, 1, (2,), np.float32)}
+    )
+    action_space = spaces.Box(-1, 1, (2,), np.float32)
+
+
+def _gym_env():
+    import gymnasium as gym
+
+    class Env(gym.Env):
+        observation_space, action_space = _DictEnv.observation_space, _DictEnv.action_space
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            return self.observation_space.sample(), {}
+
+        def step(self, action):
+            return self.observation_space.sample(), 0.0, False, False, {}
+
+    return Env()
+
+
+def _obs(cap: float) -> dict[str, th.Tensor]:
+    return {"state": th.tensor([[0.1, -0.2, 0.3]]), "cap_state": th.tensor([[cap, -cap]])}
+
+
+def test_subset_extractor_concatenates_the_chosen_keys_in_order():
+    ext = SubsetExtractor(_DictEnv.observation_space, ("state",))
+    assert ext.features_dim == 3
+    np.testing.assert_allclose(ext(_obs(0.9)).numpy(), [[0.1, -0.2, 0.3]], rtol=1e-6)
+    assert SubsetExtractor(_DictEnv.observation_space, ("cap_state", "state")).features_dim == 5
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_critic_only_inputs_move_the_value_and_never_the_action(algo):
+    venv = DummyVecEnv([_gym_env])
+    if algo == "ppo":
+        model = PPO(AsymmetricActorCriticPolicy, venv, n_steps=8, batch_size=8, seed=0, device="cpu")
+        policy = model.policy
+        assert policy.pi_features_extractor.keys == ("state",)
+        assert policy.vf_features_extractor.keys == ("cap_state", "state")
+
+        def value(obs):
+            return policy.predict_values(obs)
+    else:
+        model = SAC(AsymmetricSACPolicy, venv, learning_starts=0, batch_size=8, seed=0, device="cpu")
+        policy = model.policy
+        assert policy.actor.features_extractor.keys == ("state",)
+        assert policy.critic.features_extractor.keys == ("cap_state", "state")
+        assert policy.critic_target.features_extractor.keys == ("cap_state", "state")
+
+        def value(obs):
+            return policy.critic(obs, th.zeros(1, 2))[0]
+
+    with th.no_grad():
+        a, b = policy._predict(_obs(-0.8), deterministic=True), policy._predict(_obs(0.8), deterministic=True)
+        th.testing.assert_close(a, b)  # the policy never sees cap_state
+        assert not th.allclose(value(_obs(-0.8)), value(_obs(0.8)))  # the critic does
+    model.learn(16)  # and both train
