@@ -27,6 +27,9 @@ env:
     finger_max_speed: 4.0      # rad/s, through the motor (not Bullet's maxJointVelocity)
     finger_action_window: 0.6  # rad: finger targets span the pre-grasp pose +- 0.6 (clipped to limits)
     target_rate_limit: 0.3     # rad per control step (4.5 rad/s at 15 Hz)
+    target_mode: absolute      # or relative: target += relative_target_scale x action (Twisting Lids)
+    relative_target_scale: 0.1 # rad per step at |action| = 1 (Twisting Lids: 0.1)
+    action_ema: 0.0            # Twisting Lids: 0.75 with relative targets
     base_rate_limit: 0.02      # m (or rad) per control step (0.3 m/s)
     finger_inertia_scale: 3.0
     lateral_friction: 1.0

@@ -51,6 +51,13 @@ class PhysicsConfig:
     finger_max_speed: float = _f(lo=0.1, hi=50.0, doc="motor speed limit of hand joints, rad/s")
     finger_action_window: float = _f(lo=0.01, hi=3.2, doc="finger targets span the pre-grasp +- this, rad")
     target_rate_limit: float = _f(lo=0.005, hi=3.0, doc="largest change of a joint target per step, rad")
+    target_mode: str = _f(
+        choices=("absolute", "relative"), doc="actions set targets, or move them (sim/targets.py)"
+    )
+    relative_target_scale: float = _f(
+        lo=0.001, hi=1.0, doc="relative mode: rad a target moves at |action| = 1"
+    )
+    action_ema: float = _f(lo=0.0, hi=0.99, doc="targets follow ema x previous + (1 - ema) x action (0: off)")
     base_rate_limit: float = _f(lo=0.0005, hi=0.2, doc="largest change of a base target per step, m or rad")
     finger_inertia_scale: float = _f(lo=1.0, hi=100.0, doc="armature-like scale of finger link inertia")
     lateral_friction: float = _f(lo=0.0, hi=5.0, doc="friction coefficient of hands, bottle and cap")

@@ -21,9 +21,11 @@ PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
 
 
 def observation_keys(cfg: Config) -> tuple[str, ...]:
-    """What the learner's envs observe: the privileged state, plus the critic's ``cap_state`` when the
-    learner has an asymmetric critic (``learnability.asymmetric_critic``)."""
-    return PRIVILEGED_KEYS + (CRITIC_ONLY_KEYS if cfg.learnability.asymmetric_critic else ())
+    """What the learner's envs observe: the privileged state, the held joint targets when actions move them
+    (relative targets: the policy must know where they are), and the critic's ``cap_state`` when the learner
+    has an asymmetric critic (``learnability.asymmetric_critic``)."""
+    relative = ("joint_targets",) if cfg.env.physics.target_mode == "relative" else ()
+    return PRIVILEGED_KEYS + relative + (CRITIC_ONLY_KEYS if cfg.learnability.asymmetric_critic else ())
 
 
 def with_substeps_scaled(cfg: Config, factor: int) -> Config:

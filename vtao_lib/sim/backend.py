@@ -30,6 +30,7 @@ class HandView(Protocol):
     """One hand's readouts and commands."""
 
     home: np.ndarray  # [24] rad, the pre-grasp pose the actions are centred on
+    targets: np.ndarray  # [24] rad, the joint targets the motors hold
 
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint angles [24] (rad) and velocities [24] (rad/s)."""

@@ -6,8 +6,10 @@ of the 40 finger components maps [-1, 1] onto its joint's pre-grasp angle +- ``f
 (clipped to the joint limits), each of the 6 left-base components onto the initial base pose
 +- ``base_reach`` / ``base_turn``; the targets move toward them at most
 ``target_rate_limit`` per step. Absolute targets keep the observation Markov without exposing the
-internal target (relative targets need it in the observation), and the rate limit keeps finger speeds
-those of a human hand: faster links are how PyBullet spins a cap that no finger turns.
+internal target, and the rate limit keeps finger speeds those of a human hand: faster links are how
+PyBullet spins a cap that no finger turns. ``env.physics.target_mode: relative`` makes each action move the
+held targets instead (observe them with the ``joint_targets`` key), and ``action_ema`` smooths the actions
+the targets follow (``sim/targets.py``).
 
 Episodes are truncated after ``episode_length`` steps. Stage 2 terminates when the bottle tips over
 (tilt > ``fall_tilt``) or is pushed away (> ``fall_distance``). Any non-finite physics state terminates
@@ -33,8 +35,18 @@ from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, honest_success
 from vtao_lib.sim.rewards import RewardInputs, quaternion_angle, reward_terms
+from vtao_lib.sim.targets import smoothed_action
 
-OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state", "base_pose", "cap_state")
+OBS_KEYS = (
+    "rgb",
+    "tactile",
+    "joint_pos",
+    "joint_vel",
+    "object_state",
+    "base_pose",
+    "cap_state",
+    "joint_targets",
+)
 CAP_STATE_SPEED_BOUND = 10.0  # rad/s, the clip of the cap speed in ``cap_state``
 DEFAULT_OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state")
 ACTION_DIM = 46  # 20 right-hand joints, 20 left-hand joints, 6 left-hand base DoF
@@ -93,13 +105,15 @@ class BimanualBottleCapEnv(gym.Env):
         self.scene.reset(self.np_random)
         self.t = 0
         self.cap_speed = 0.0
+        self.applied_action = np.zeros(ACTION_DIM)
         self.episode = HonestyTracker()
         q_right, _ = self.scene.right.joint_state()
         return self._observation(), self._info(self._quantities(0.0, False, q_right), {}, HonestyTracker())
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float64).reshape(ACTION_DIM)
-        self.scene.apply_action(action)
+        self.applied_action = smoothed_action(self.applied_action, action, self.cfg.physics.action_ema)
+        self.scene.apply_action(self.applied_action)
         measured = self.scene.step()
         self.t += 1
         q_right, _ = self.scene.right.joint_state()
@@ -236,6 +250,10 @@ class BimanualBottleCapEnv(gym.Env):
             obs["base_pose"] = scene.left.base_state().astype(np.float32)
         if "cap_state" in self.obs_keys:
             obs["cap_state"] = self._cap_state()
+        if "joint_targets" in self.obs_keys:
+            obs["joint_targets"] = np.concatenate([scene.right.targets, scene.left.targets]).astype(
+                np.float32
+            )
         return obs
 
     def _cap_state(self) -> np.ndarray:
@@ -288,4 +306,6 @@ def _obs_space(key: str, image_size: int) -> spaces.Space:
         return spaces.Box(-np.inf, np.inf, (9,), np.float32)
     if key == "cap_state":
         return spaces.Box(-np.inf, np.inf, (9,), np.float32)
+    if key == "joint_targets":
+        return _obs_space("joint_pos", image_size)
     return spaces.Box(-np.inf, np.inf, (6,), np.float32)  # base_pose

@@ -21,12 +21,22 @@ COUPLED = np.array([[JOINT_NAMES.index(j0), JOINT_NAMES.index(j1)] for j0, j1 in
 def next_joint_targets(
     targets: np.ndarray, home: np.ndarray, action: np.ndarray, phys: PhysicsConfig
 ) -> np.ndarray:
-    """targets, home: [24] rad; action: [20] in [-1, 1] -> the next held targets [24]."""
-    lo, hi = JOINT_LIMITS[ACTUATED, 0], JOINT_LIMITS[ACTUATED, 1]
-    desired = np.clip(home[ACTUATED] + np.clip(action, -1, 1) * phys.finger_action_window, lo, hi)  # [20]
+    """targets, home: [24] rad; action: [20] in [-1, 1] -> the next held targets [24].
+
+    ``absolute``: toward home + action x window at most ``target_rate_limit`` a step; ``relative``: the held
+    target plus action x ``relative_target_scale``; both kept within home +- window and the joint limits.
+    """
+    window = phys.finger_action_window
+    lo = np.maximum(JOINT_LIMITS[ACTUATED, 0], home[ACTUATED] - window)  # [20]
+    hi = np.minimum(JOINT_LIMITS[ACTUATED, 1], home[ACTUATED] + window)
+    current, action = targets[ACTUATED], np.clip(action, -1, 1)
+    if phys.target_mode == "relative":
+        moved = current + action * phys.relative_target_scale
+    else:
+        desired = np.clip(home[ACTUATED] + action * window, lo, hi)
+        moved = current + np.clip(desired - current, -phys.target_rate_limit, phys.target_rate_limit)
     out = targets.copy()
-    current = targets[ACTUATED]
-    out[ACTUATED] = current + np.clip(desired - current, -phys.target_rate_limit, phys.target_rate_limit)
+    out[ACTUATED] = np.clip(moved, lo, hi)
     out[COUPLED[:, 0]] = out[COUPLED[:, 1]]
     return out
 
@@ -34,7 +44,18 @@ def next_joint_targets(
 def next_base_targets(
     targets: np.ndarray, home: np.ndarray, action: np.ndarray, phys: PhysicsConfig
 ) -> np.ndarray:
-    """targets, home: [6] m and rad; action: [6] in [-1, 1] -> the next held base targets [6]."""
+    """targets, home: [6] m and rad; action: [6] in [-1, 1] -> the next held base targets [6] (absolute:
+    toward home + action x span at most ``base_rate_limit`` a step; relative: plus action x that limit)."""
     span = np.array([phys.base_reach] * 3 + [phys.base_turn] * 3)
-    desired = home + np.clip(action, -1, 1) * span
-    return targets + np.clip(desired - targets, -phys.base_rate_limit, phys.base_rate_limit)
+    action = np.clip(action, -1, 1)
+    if phys.target_mode == "relative":
+        moved = targets + action * phys.base_rate_limit
+    else:
+        moved = targets + np.clip(home + action * span - targets, -phys.base_rate_limit, phys.base_rate_limit)
+    return np.clip(moved, home - span, home + span)
+
+
+def smoothed_action(previous: np.ndarray, action: np.ndarray, ema: float) -> np.ndarray:
+    """The action the targets follow: the exponential moving average ema x previous + (1 - ema) x action
+    (``action_ema`` 0: the action itself; Twisting Lids: 0.75)."""
+    return ema * previous + (1.0 - ema) * np.clip(action, -1, 1)
