@@ -4,8 +4,7 @@ Uniform random actions in [-1, 1] from a seeded Generator, stage 1, every seen b
 the profile's length. Prints one JSON object (and writes it with ``--out``): successes (raw and honest),
 physics errors, the deepest penetration, the largest control-step contact force and cap angle, steps/s.
 
-    python benchmarks/random_actions.py --backend mujoco --steps 100000 \
-        --out results/benchmarks/random_actions_mujoco.json
+    python benchmarks/random_actions.py --backend mujoco --steps 100000 --out FILE.json
 """
 
 from __future__ import annotations
