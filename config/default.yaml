@@ -42,6 +42,7 @@ env:
     bottle_mass: 0.3           # kg
   mujoco:                      # only read by the MuJoCo backend (README "MuJoCo backend")
     physics_hz: 960            # at 480 Hz random actions pressed 6.1 mm into the cap, at 960 Hz 1.5 mm
+    renderer: tinyrenderer     # the picture of PyBullet and the dataset; 10.5 ms a 96 px frame, mujoco 4.4 (README)
     integrator: implicitfast
     cone: elliptic
     condim: 4                  # torsional friction: a pad pressing on the cap resists spinning under it

@@ -285,6 +285,7 @@ def _bottle_mask_pybullet(env, size: int) -> np.ndarray:
 
 
 def _bottle_mask_mujoco(env, size: int) -> np.ndarray:
+    """The bottle's pixels in MuJoCo's own renderer (``env.mujoco.renderer: mujoco``)."""
     scene = env.scene
     renderer = mujoco.Renderer(scene.m, size, size)
     try:
@@ -309,6 +310,19 @@ def test_head_camera_sees_the_same_bottle_on_both_backends():
         a, b = _bottle_mask_pybullet(envs[0], size), _bottle_mask_mujoco(envs[1], size)
         assert a.sum() > 50  # the bottle is in view
         assert (a & b).sum() / (a | b).sum() >= 0.9
+    finally:
+        for env in envs:
+            env.close()
+
+
+def test_tinyrenderer_draws_the_mujoco_state_as_pybullet_draws_its_own():
+    """At reset both backends hold the same pose: PyBullet's picture and TinyRenderer's of the MuJoCo state
+    agree pixel for pixel but for anti-aliasing-free edges (mean difference under 1 of 255)."""
+    envs = [_make(backend, obs_keys=("rgb",), image_size=64) for backend in ("pybullet", "mujoco")]
+    try:
+        assert envs[1].cfg.mujoco.renderer == "tinyrenderer"
+        images = [env.reset(seed=0, options={"bottle": 2})[0]["rgb"].astype(float) for env in envs]
+        assert np.abs(images[0] - images[1]).mean() < 1.0
     finally:
         for env in envs:
             env.close()

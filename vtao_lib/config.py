@@ -75,6 +75,9 @@ class MujocoConfig:
     """Contact and solver settings of the MuJoCo backend (README "MuJoCo backend" has the measurements)."""
 
     physics_hz: int = _f(lo=60, hi=8000, doc="MuJoCo steps per second; a multiple of env.physics.control_hz")
+    renderer: str = _f(
+        choices=("mujoco", "tinyrenderer"), doc="draws rgb: MuJoCo's, or PyBullet's posed from it"
+    )
     integrator: str = _f(choices=("implicitfast", "implicit", "Euler", "RK4"), doc="MuJoCo integrator")
     cone: str = _f(choices=("elliptic", "pyramidal"), doc="friction cone")
     condim: int = _f(choices=(1, 3, 4, 6), doc="contact dimensionality of hand geoms (4: torsional friction)")

@@ -34,6 +34,7 @@ from vtao_lib.sim.contacts import NO_CONTACTS, SIDES, Contacts, measure_substep,
 from vtao_lib.sim.hand_geometry import PALM_CENTRE_LOCAL
 from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.mujoco.model import build_model
+from vtao_lib.sim.mujoco.tiny_renderer import TinyRendererMirror
 from vtao_lib.sim.pregrasp import (
     LEFT_HAND_ROTATION,
     LEFT_PREGRASP,
@@ -150,6 +151,7 @@ class MujocoScene(SceneGeometry):
         self._models: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
         self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (bottle, size) -> renderer
+        self._mirror: TinyRendererMirror | None = None
         self.cap_angle = 0.0
 
     # ----- construction -------------------------------------------------------------------------------
@@ -393,9 +395,14 @@ class MujocoScene(SceneGeometry):
         return len(np.unique(self.geom_link[hand[left_on_body]]))
 
     def render(self, camera: HeadCamera, size: int) -> np.ndarray:
-        """[size, size, 3] uint8 RGB image of the head camera (the model's "head" camera, same pose)."""
+        """[size, size, 3] uint8 RGB image of the head camera: MuJoCo's renderer (the model's "head" camera,
+        same pose) or, with ``env.mujoco.renderer: tinyrenderer``, PyBullet's drawing this state."""
         if size < 16:
             raise ValueError(f"image_size: expected at least 16 px, got {size}")
+        if self.cfg.mujoco.renderer == "tinyrenderer":
+            if self._mirror is None:
+                self._mirror = TinyRendererMirror(self.cfg, self.stage, self.bottles)
+            return self._mirror.render(self, camera, size)
         key = (self.bottle_index, size)
         if key not in self._renderers:
             context = getattr(mujoco.gl_context.GLContext, "__module__", "")
@@ -413,6 +420,9 @@ class MujocoScene(SceneGeometry):
         return renderer.render().copy()
 
     def close(self) -> None:
+        if self._mirror is not None:
+            self._mirror.close()
+            self._mirror = None
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers.clear()

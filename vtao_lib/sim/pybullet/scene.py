@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet as p
+from scipy.spatial.transform import Rotation
 
 from vtao_lib.assets.bottle_urdf import load_bottle_urdf, write_bottle_urdf
 from vtao_lib.assets.bottles import Bottle
@@ -266,6 +267,16 @@ class BottleCapScene(SceneGeometry):
             bodyA=self.left.body, bodyB=self.bottle_id, linkIndexB=-1, physicsClientId=self.client
         )
         return len({contact[3] for contact in contacts})
+
+    def pose_bottle(self, position: np.ndarray, rotation: np.ndarray, cap_angle: float) -> None:
+        """Place the bottle frame at a world pose and the cap at an angle (for drawing another engine's
+        state; no physics runs)."""
+        quat = Rotation.from_matrix(rotation).as_quat()
+        com = position + rotation @ self._bottle_com  # PyBullet places the base's centre of mass
+        p.resetBasePositionAndOrientation(
+            self.bottle_id, com.tolist(), quat.tolist(), physicsClientId=self.client
+        )
+        p.resetJointState(self.bottle_id, 0, float(cap_angle), 0.0, physicsClientId=self.client)
 
     def render(self, camera: HeadCamera, size: int) -> np.ndarray:
         """[size, size, 3] uint8 RGB image of the head camera (TinyRenderer)."""
