@@ -14,12 +14,15 @@ same arm and seed resumes from it. Curves land as they happen under ``--out``/<a
 
     python benchmarks/study.py --arm honest_sac --seed 0 --minutes 40
 
-The arms run here stage 1 only; stage 2 from their weights is the next step of the study (issue 12).
+``--stage 2`` trains the arm in stage 2 (bottle free) from its stage-1 checkpoint (weights, normaliser), into
+``<arm>/<seed>/stage2/``; its checkpoint records the stage-1 weights' hash, so new stage-1 weights never
+resume stale stage-2 ones.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import sys
 import time
@@ -140,30 +143,47 @@ class StudyCallback(BaseCallback):
 
 
 class ArmRun:
-    """Paths, checkpoint and resume of one (arm, seed) run."""
+    """Paths, checkpoint and resume of one (arm, seed, stage) run; stage 2 starts from the stage-1 weights."""
 
-    def __init__(self, config: Path, seed: int, out: Path, artifacts: Path, episodes_per_bottle: int):
-        self.arm, self.seed, self.episodes_per_bottle = config.stem, seed, episodes_per_bottle
+    def __init__(
+        self, config: Path, seed: int, out: Path, artifacts: Path, episodes_per_bottle: int, stage: int = 1
+    ):
+        self.arm, self.seed, self.episodes_per_bottle, self.stage = (
+            config.stem,
+            seed,
+            episodes_per_bottle,
+            stage,
+        )
         self.cfg = load_config(config)
-        self.dir = out / self.arm / str(seed)
-        self.ckpt = artifacts / self.arm / str(seed)
+        self.stage1_ckpt = artifacts / self.arm / str(seed)
+        self.dir = out / self.arm / str(seed) / ("stage2" if stage == 2 else "")
+        self.ckpt = self.stage1_ckpt / ("stage2" if stage == 2 else "")
+        if stage == 2 and not (self.stage1_ckpt / "model.zip").is_file():
+            raise SystemExit(
+                f"stage 2 of {self.arm}/{seed} needs its stage-1 checkpoint in {self.stage1_ckpt}"
+            )
         self.dir.mkdir(parents=True, exist_ok=True)
         self.ckpt.mkdir(parents=True, exist_ok=True)
         self.train_s = 0.0
         self.norm: VecNormalize | None = None
 
     def identity(self) -> dict:
-        return {
+        """What a checkpoint was trained from: the arm's settings and, in stage 2, the stage-1 weights."""
+        identity = {
             "arm": self.arm,
             "seed": self.seed,
             "config": to_dict(self.cfg),
             "episodes_per_bottle": self.episodes_per_bottle,
         }
+        if self.stage == 2:
+            weights = (self.stage1_ckpt / "model.zip").read_bytes()
+            identity |= {"stage": 2, "stage1_sha256": hashlib.sha256(weights).hexdigest()}
+        return identity
 
     def build(self):
         """A new learner, or the checkpointed one when its identity matches; CSVs trimmed to it."""
         lc = self.cfg.learnability
-        venv = make_vec_env(self.cfg, 1, lc.n_envs, self.seed, training_signal=True)
+        venv = make_vec_env(self.cfg, self.stage, lc.n_envs, self.seed, training_signal=True)
         state_path = self.ckpt / "state.json"
         state = json.loads(state_path.read_text()) if state_path.exists() else None
         if state is not None and state["identity"] == json.loads(json.dumps(self.identity(), default=float)):
@@ -184,6 +204,12 @@ class ArmRun:
                 "move it away (it is the record of that configuration) or give this one another --seed"
             )
         (self.dir / "curve.csv").unlink(missing_ok=True)  # the rows of a run that never reached evaluation
+        if self.stage == 2:  # the stage-1 policy, its normaliser's statistics, an empty replay buffer
+            self.norm = VecNormalize.load(str(self.stage1_ckpt / "vecnormalize.pkl"), venv)
+            algo = SAC if lc.algorithm == "sac" else PPO
+            model = algo.load(str(self.stage1_ckpt / "model.zip"), env=self.norm, device="cpu")
+            model.num_timesteps = 0  # stage 2 counts its own steps
+            return model
         self.norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
         return make_learner(self.norm, lc, self.seed)
 
@@ -197,7 +223,7 @@ class ArmRun:
     def evaluate_and_checkpoint(self, model, timesteps: int) -> dict:
         seen = list(self.cfg.bottles.seen)
         self.norm.training = False
-        summaries = evaluate_protocol(model, self.norm, self.cfg, 1, seen, self.episodes_per_bottle)
+        summaries = evaluate_protocol(model, self.norm, self.cfg, self.stage, seen, self.episodes_per_bottle)
         self.norm.training = True
         row = eval_row(summaries, timesteps, self.train_s / 60)
         append_csv_row(self.dir / "evals.csv", row, EVAL_COLUMNS)
@@ -246,6 +272,7 @@ class ArmRun:
             "seed": self.seed,
             "algorithm": self.cfg.learnability.algorithm,
             "backend": self.cfg.env.backend,
+            "stage": self.stage,
             "timesteps": int(last["timesteps"]),
             "train_minutes": float(last["train_minutes"]),
             "steps_per_s": speed,
@@ -272,6 +299,7 @@ def main() -> None:
     arm.add_argument("--arm", help="an arm of config/study/: <arm>.yaml")
     arm.add_argument("--config", help="an arm's profile anywhere (its file name names the arm)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--stage", type=int, choices=(1, 2), default=1, help="2: from the stage-1 weights")
     parser.add_argument("--minutes", type=float, default=40.0, help="training wall-time budget")
     parser.add_argument("--steps", type=int, default=10**9, help="env-step budget")
     parser.add_argument("--episodes-per-bottle", type=int, default=2)
@@ -279,14 +307,18 @@ def main() -> None:
     parser.add_argument("--artifacts", default=str(ROOT / "artifacts/study"))
     args = parser.parse_args()
     config = Path(args.config) if args.config else ROOT / "config" / "study" / f"{args.arm}.yaml"
-    run = ArmRun(config, args.seed, Path(args.out), Path(args.artifacts), args.episodes_per_bottle)
+    run = ArmRun(
+        config, args.seed, Path(args.out), Path(args.artifacts), args.episodes_per_bottle, args.stage
+    )
     model = run.build()
     if run.train_s < 60 * args.minutes and model.num_timesteps < args.steps:
         callback = StudyCallback(run, 60 * args.minutes, args.steps)
         model.learn(10**9, callback=callback, reset_num_timesteps=False, progress_bar=False)
         run.evaluate_and_checkpoint(model, model.num_timesteps)
     stage2 = run.dir / "stage2_under_stage1.json"
-    if not stage2.exists() or json.loads(stage2.read_text())["timesteps"] != model.num_timesteps:
+    if run.stage == 1 and (
+        not stage2.exists() or json.loads(stage2.read_text())["timesteps"] != model.num_timesteps
+    ):
         run.stage2_check(model)
     print((run.dir / "summary.json").read_text())
 

@@ -93,7 +93,7 @@ def _tiny_arm(tmp_path: Path, base: str, **learnability) -> Path:
     return path
 
 
-def _run(config: Path, tmp_path: Path, steps: int) -> subprocess.CompletedProcess:
+def _run(config: Path, tmp_path: Path, steps: int, *extra: str) -> subprocess.CompletedProcess:
     cmd = [
         sys.executable,
         str(ROOT / "benchmarks" / "study.py"),
@@ -107,6 +107,7 @@ def _run(config: Path, tmp_path: Path, steps: int) -> subprocess.CompletedProces
         str(tmp_path / "runs"),
         "--artifacts",
         str(tmp_path / "ckpt"),
+        *extra,
     ]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert run.returncode == 0, run.stderr[-3000:]
@@ -158,6 +159,13 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     resumed = pd.read_csv(run_dir / "evals.csv")
     assert resumed.timesteps.is_monotonic_increasing and resumed.timesteps.iloc[-1] >= 200
     assert list(resumed.timesteps[: len(evals)]) == list(evals.timesteps)
+    # Stage 2 from the stage-1 weights: its own steps, evaluations in the stage-2 env, the weights' hash recorded.
+    stage2 = _run(config, tmp_path, 70, "--stage", "2")
+    summary2 = json.loads(stage2.stdout)
+    assert summary2["stage"] == 2 and summary2["timesteps"] >= 70
+    assert list(pd.read_csv(run_dir / "stage2" / "evals.csv").timesteps)[0] == 64
+    state2 = json.loads((tmp_path / "ckpt" / config.stem / "0" / "stage2" / "state.json").read_text())
+    assert len(state2["identity"]["stage1_sha256"]) == 64
     # The same arm with another setting refuses to overwrite the record of the first.
     config.write_text(config.read_text().replace("eval_every: 64", "eval_every: 96"))
     before = (run_dir / "evals.csv").read_bytes()
