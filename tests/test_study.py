@@ -159,7 +159,7 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     resumed = pd.read_csv(run_dir / "evals.csv")
     assert resumed.timesteps.is_monotonic_increasing and resumed.timesteps.iloc[-1] >= 200
     assert list(resumed.timesteps[: len(evals)]) == list(evals.timesteps)
-    # Stage 2 from the stage-1 weights: its own steps, evaluations in the stage-2 env, the weights' hash recorded.
+    # Stage 2 from the stage-1 weights: its own steps, stage-2 evaluations, the weights' hash recorded.
     stage2 = _run(config, tmp_path, 70, "--stage", "2")
     summary2 = json.loads(stage2.stdout)
     assert summary2["stage"] == 2 and summary2["timesteps"] >= 70
