@@ -65,34 +65,36 @@ def make_vec_env(
 
 def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorithm:
     """The config's learner (``lc.algorithm``: PPO or SAC) with its learnability settings."""
+    common = {
+        "learning_rate": lc.learning_rate,
+        "gamma": lc.gamma,
+        "seed": seed,
+        "device": "cpu",
+        "verbose": 0,
+    }
     if lc.algorithm == "sac":
+        policy = AsymmetricSACPolicy if lc.asymmetric_critic else "MultiInputPolicy"
         return SAC(
-            AsymmetricSACPolicy if lc.asymmetric_critic else "MultiInputPolicy",
+            policy,
             venv,
-            learning_rate=lc.learning_rate,
             buffer_size=lc.buffer_size,
             learning_starts=lc.learning_starts,
             batch_size=lc.batch_size,
-            gamma=lc.gamma,
             policy_kwargs={"net_arch": list(lc.net_arch)},
-            seed=seed,
-            device="cpu",
-            verbose=0,
+            **common,
         )
+    policy = AsymmetricActorCriticPolicy if lc.asymmetric_critic else "MultiInputPolicy"
+    kwargs = {"net_arch": list(lc.net_arch), "log_std_init": lc.log_std_init}
     return PPO(
-        AsymmetricActorCriticPolicy if lc.asymmetric_critic else "MultiInputPolicy",
+        policy,
         venv,
         n_steps=lc.n_steps,
         batch_size=lc.batch_size,
         n_epochs=lc.n_epochs,
-        learning_rate=lc.learning_rate,
-        gamma=lc.gamma,
         gae_lambda=lc.gae_lambda,
         clip_range=lc.clip_range,
-        policy_kwargs={"net_arch": list(lc.net_arch), "log_std_init": lc.log_std_init},
-        seed=seed,
-        device="cpu",
-        verbose=0,
+        policy_kwargs=kwargs,
+        **common,
     )
 
 

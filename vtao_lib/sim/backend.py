@@ -85,11 +85,17 @@ class StepMeasurement:
     tracker: HonestyTracker  # this step's substeps only
 
 
-class SceneGeometry:
-    """Queries every backend derives the same way from the bottle frame and the right hand's root frame."""
+class SceneBase:
+    """What every backend's scene shares: its settings, and the queries derived the same way from the bottle
+    frame and the right hand's root frame."""
 
     bottle: Bottle
     right: HandView
+
+    def __init__(self, cfg: EnvConfig, stage: int, bottles: list[Bottle]):
+        if stage not in (1, 2):
+            raise ValueError(f"stage: expected 1 (bottle fixed) or 2 (bottle free), got {stage!r}")
+        self.cfg, self.phys, self.stage, self.bottles = cfg, cfg.physics, stage, bottles
 
     def bottle_frame(self) -> tuple[np.ndarray, np.ndarray]:
         """Bottle frame origin [3] (bottom centre, m) and rotation [3, 3] (world)."""

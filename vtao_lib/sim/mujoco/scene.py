@@ -28,7 +28,7 @@ from vtao_lib.assets.hand_model import (
     forward_kinematics,
 )
 from vtao_lib.config import EnvConfig
-from vtao_lib.sim.backend import SceneGeometry, StepMeasurement
+from vtao_lib.sim.backend import SceneBase, StepMeasurement
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.contacts import NO_CONTACTS, SIDES, Contacts, measure_substep, new_link_forces
 from vtao_lib.sim.hand_geometry import PALM_CENTRE_LOCAL
@@ -138,13 +138,11 @@ class MujocoHand:
         return d.xpos[self.root_body].copy(), d.xmat[self.root_body].reshape(3, 3).copy()
 
 
-class MujocoScene(SceneGeometry):
+class MujocoScene(SceneBase):
     """Bodies, motors and per-substep measurements of the task in MuJoCo; no rewards, no gymnasium."""
 
     def __init__(self, cfg: EnvConfig, stage: int, bottles: list[Bottle]):
-        if stage not in (1, 2):
-            raise ValueError(f"stage: expected 1 (bottle fixed) or 2 (bottle free), got {stage!r}")
-        self.cfg, self.phys, self.stage, self.bottles = cfg, cfg.physics, stage, bottles
+        super().__init__(cfg, stage, bottles)
         self.substeps = cfg.mujoco.physics_hz // self.phys.control_hz
         self.right, self.left = MujocoHand(self, "right"), MujocoHand(self, "left")
         self.bottle_index: int | None = None

@@ -29,7 +29,7 @@ from vtao_lib.assets.hand_model import (
 )
 from vtao_lib.assets.hand_urdf import write_hand_urdf
 from vtao_lib.config import EnvConfig
-from vtao_lib.sim.backend import TABLE_HALF_EXTENTS, SceneGeometry, StepMeasurement
+from vtao_lib.sim.backend import TABLE_HALF_EXTENTS, SceneBase, StepMeasurement
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.contacts import NO_CONTACTS, Contacts, measure_substep, new_link_forces
 from vtao_lib.sim.honesty import HonestyTracker
@@ -49,13 +49,11 @@ _STILL = np.zeros(3)  # the velocity recorded where nobody asks for it
 RESET_TRIES = 10  # draws of the initial jitter before falling back to the pre-grasp pose itself
 
 
-class BottleCapScene(SceneGeometry):
+class BottleCapScene(SceneBase):
     """Bodies, motors and per-substep measurements of the task; no rewards, no gymnasium."""
 
     def __init__(self, cfg: EnvConfig, stage: int, bottles: list[Bottle]):
-        if stage not in (1, 2):
-            raise ValueError(f"stage: expected 1 (bottle fixed) or 2 (bottle free), got {stage!r}")
-        self.cfg, self.phys, self.stage, self.bottles = cfg, cfg.physics, stage, bottles
+        super().__init__(cfg, stage, bottles)
         self.substeps = self.phys.physics_hz // self.phys.control_hz
         self.dt = 1.0 / self.phys.physics_hz
         self._asset_dir = tempfile.TemporaryDirectory(prefix="vtao_assets_")
