@@ -1,7 +1,7 @@
 """The ego-centric view of a human capture: table, bottle, and either skin-coloured capsule hands or the
 retargeted robot hands, rendered with PyBullet's TinyRenderer (CPU, deterministic).
 
-The table and the bottle look as in the RL task's scene (``vtao_lib.sim.scene``), so that an encoder
+The table and the bottle look as in the RL task's scene (``vtao_lib.sim.pybullet.scene``), so that an encoder
 pre-trained on these frames sees the same world in RL. Nothing here simulates physics: every pose comes from
 the demonstrator (the "motion capture"), and bodies are placed kinematically.
 """
