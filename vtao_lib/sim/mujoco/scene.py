@@ -1,7 +1,7 @@
 """The MuJoCo scene of the bimanual bottle-cap task: the same task as ``sim/pybullet/scene.py``.
 
 One compiled model per bottle (``model.build_model``, cached), one ``MjData`` each. Control: the same
-rate-limited absolute targets (``sim/targets.py``) become the position actuators' controls, then
+targets as PyBullet (``sim/targets.py``) become the position actuators' controls, then
 ``mujoco.physics_hz / control_hz`` substeps of ``mj_step`` run. Each substep the hand-bottle contacts are read
 from ``data.contact`` (normal force from the constraint force, penetration from the contact distance, the
 touching hand point's velocity from ``mj_objectVelocity``) and judged by the engine-free
