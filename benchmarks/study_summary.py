@@ -131,6 +131,9 @@ def plot(evals: pd.DataFrame, path: Path) -> Path:
     axes[1].axhline(0.6, color="k", ls="--", lw=0.8)
     axes[2].axhline(4.0, color="k", ls=":", lw=0.8)
     axes[3].axhline(0.8, color="k", ls=":", lw=0.8)
+    axes[3].set_ylim(-0.2, 1.5)  # the share of a small net rotation can leave [0, 1]
+    for ax in axes[[0, 2, 3]]:
+        ax.xaxis.set_major_formatter(lambda value, _: f"{value / 1000:.0f}k")
     axes[0].legend(fontsize=7)
     fig.suptitle(
         "Learnability study, stage 1: deterministic evaluation on the 10 seen bottles (dashed: 60 % target)"
