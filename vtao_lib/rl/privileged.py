@@ -115,11 +115,23 @@ def evaluate(
     bottles="seen",
 ):
     """Deterministic episodes in one env; returns their summaries (see the env's ``episode_summary``)."""
+    return run_episodes(model, norm, cfg, stage, bottles, [(seed + k, None) for k in range(episodes)])
+
+
+def run_episodes(
+    model: BaseAlgorithm,
+    norm: VecNormalize,
+    cfg: Config,
+    stage: int,
+    bottles,
+    resets: list[tuple[int, dict | None]],
+) -> list[dict]:
+    """One deterministic episode per (reset seed, reset options) in one env; their summaries."""
     env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=observation_keys(cfg), config=cfg)
     summaries = []
     try:
-        for k in range(episodes):
-            obs, _ = env.reset(seed=seed + k)
+        for seed, options in resets:
+            obs, _ = env.reset(seed=seed, options=options)
             done = False
             while not done:
                 obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
@@ -142,20 +154,8 @@ def evaluate_protocol(
     episodes_per_bottle: int,
 ) -> list[dict]:
     """Deterministic episodes of every bottle at the study's fixed reset seeds; their summaries."""
-    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=observation_keys(cfg), config=cfg)
-    summaries = []
-    try:
-        for bottle in bottles:
-            for k in range(episodes_per_bottle):
-                obs, _ = env.reset(seed=EVAL_SEED + 100 * bottle + k, options={"bottle": bottle})
-                done = False
-                while not done:
-                    obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
-                    done = terminated or truncated
-                summaries.append(info["episode_summary"])
-    finally:
-        env.close()
-    return summaries
+    resets = [(EVAL_SEED + 100 * b + k, {"bottle": b}) for b in bottles for k in range(episodes_per_bottle)]
+    return run_episodes(model, norm, cfg, stage, bottles, resets)
 
 
 def rollout_frames(
