@@ -120,7 +120,7 @@ def plot(evals: pd.DataFrame, path: Path) -> Path:
     )
     for ax, (x, y, label) in zip(axes, panels, strict=True):
         for arm, group in evals.groupby("arm", sort=True):
-            stats = group.groupby(x if x == "timesteps" else "timesteps")
+            stats = group.groupby("timesteps")  # seeds share evaluation steps
             xs = stats[x].mean().to_numpy()
             ax.plot(xs, stats[y].mean().to_numpy(), label=arm)
             ax.fill_between(xs, stats[y].min().to_numpy(), stats[y].max().to_numpy(), alpha=0.15)

@@ -237,7 +237,7 @@ class MujocoScene(SceneBase):
         self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
 
     def _hands_penetrate_bottle(self) -> bool:
-        pairs, dist = self._hand_bottle_pairs()
+        _, dist = self._hand_bottle_pairs()
         return bool(np.any(dist < 0.0))
 
     # ----- control and physics -------------------------------------------------------------------------
