@@ -80,6 +80,8 @@ env:
     pay_explained_only: false
     break_unexplained_share: 0.5
     break_min_rotation: 0.01   # rad per control step (0.15 rad/s at 15 Hz)
+    guard_weight: 0.0          # penalty just inside the honesty limits (honesty.guard_penalty); 0: off
+    guard_margin: 0.75         # starts at 15 N and 3.75 mm
 
 bottles:
   seed: 2025
@@ -127,7 +129,15 @@ dataset:
     raw_height: 96
     render_hands: human        # "robot" draws the retargeted robot hands instead (the visual gap)
     timestamp_jitter: 0.001    # s
-    head_sway: 0.01            # m
+    head_sway: 0.01            # m, unintended head motion on top of the head following the work
+    placement_range: 0.10      # m: where a seated person sets a bottle down within easy reach
+    head_offset: 0.05          # m: how a seated person's head sits differently from one capture to the next
+    head_turn_deg: 15.0        # deg of yaw and pitch the head starts off the work (looking at the table)
+    head_settle_time: 0.5      # s: a head turn toward a target settles in about 0.3-1 s
+    head_residual: 0.3         # the eyes take the last part of a gaze shift; the head stops short of it
+    head_follow: 0.3           # the head leans with the reach by a share of the hands' motion
+    lift_height: 0.03          # m: a steadying grasp lifts the bottle a few cm off the table ...
+    lift_tilt_deg: 20.0        # deg: ... and tilts it (any direction) while the cap is turned
     calibration_views: 6
     marker_noise: 0.0003       # m
     detection_noise: 0.001     # m

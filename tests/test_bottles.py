@@ -14,6 +14,7 @@ from vtao_lib.assets.bottles import (
     SEEN_IDS,
     UNSEEN_IDS,
     BottleMeshError,
+    load_bottle_folder,
     load_bottle_from_files,
     make_bottle_set,
     procedural_bottle,
@@ -196,3 +197,33 @@ def test_body_outside_bottle_frame(tmp_path):
     pair = _write_pair(tmp_path, _cylinder(BODY_R, BODY_H, 0.05), _cylinder(CAP_R, CAP_H, BODY_H + 0.05))
     with pytest.raises(BottleMeshError, match=r"body\.stl.*bottle frame"):
         load_bottle_from_files(*pair, name="user")
+
+
+@pytest.mark.parametrize(
+    ("scale", "message"),
+    [
+        (1000.0, r"body height of 100 is outside 0.03-0.4 m, .*in millimetres\? expected metres"),
+        (10.0, r"body height of 1 is outside 0.03-0.4 m, what two hands hold$"),
+        (0.1, r"body height of 0.01 is outside"),
+    ],
+    ids=["millimetres", "decimetres", "a toy"],
+)
+def test_implausible_sizes_are_refused_with_a_units_hint(tmp_path, scale, message):
+    body = _cylinder(BODY_R * scale, BODY_H * scale, 0.0)
+    pair = _write_pair(tmp_path, body, _cylinder(CAP_R * scale, CAP_H * scale, BODY_H * scale))
+    with pytest.raises(BottleMeshError, match=message):
+        load_bottle_from_files(*pair, name="user")
+
+
+def test_a_folder_of_user_bottles_loads_by_subfolder(tmp_path):
+    for name, radius in (("b_wide", 0.035), ("a_slim", 0.026)):
+        (tmp_path / name).mkdir()
+        _write_pair(tmp_path / name, _cylinder(radius, BODY_H, 0.0), _cylinder(CAP_R, CAP_H, BODY_H))
+    loaded = load_bottle_folder(tmp_path)
+    assert [b.name for b in loaded] == ["a_slim", "b_wide"]
+    assert [b.body_radius for b in loaded] == pytest.approx([0.026, 0.035])
+    (tmp_path / "c_broken").mkdir()
+    with pytest.raises(
+        BottleMeshError, match=r"c_broken: expected one body mesh \(body.obj or body.stl\), found 0"
+    ):
+        load_bottle_folder(tmp_path)

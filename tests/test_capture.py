@@ -106,3 +106,59 @@ def test_an_interrupted_shard_resumes_with_what_is_missing(capture_cfg, tmp_path
     redone = read_raw_trajectory(again[1])
     for name, array in _arrays(reference).items():
         assert np.array_equal(array, _arrays(redone)[name]), name
+
+
+def _still_demo(capture_cfg, **ranges):
+    """An 8 s demonstration with every variation off except ``ranges`` (no sway, no lean)."""
+    off = dict(placement_range=0.0, head_offset=0.0, head_turn_deg=0.0, head_follow=0.0, head_sway=0.0)
+    off.update(lift_height=0.0, lift_tilt_deg=0.0)
+    cfg = replace(capture_cfg, min_duration=8.0, max_duration=8.0, mean_duration=8.0, **{**off, **ranges})
+    return draw_demonstration(cfg, seed=3, trajectory=0)[0]
+
+
+def _axis_angle_to(camera: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) OpenCV camera frames, (N, 3) points -> (N,) angle (rad) of the ray off the optical axis."""
+    ray = point - camera[:, :3, 3]
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    return np.arccos(np.clip(np.einsum("ni,ni->n", camera[:, :3, 2], ray), -1.0, 1.0))
+
+
+def test_bottles_are_placed_over_the_configured_area(capture_cfg):
+    positions = np.array([draw_demonstration(capture_cfg, 0, k)[0].bottle_position for k in range(60)])
+    assert np.all(np.abs(positions[:, :2]) <= capture_cfg.placement_range) and np.all(positions[:, 2] == 0)
+    # Uniform over +-10 cm: a std of 10 / sqrt(3) = 5.8 cm per axis (about 0.9 cm of sampling error at 60).
+    assert np.all(np.abs(positions[:, :2].std(axis=0) - 0.1 / np.sqrt(3)) < 0.015)
+
+
+def test_without_a_turn_the_head_looks_at_the_work(capture_cfg):
+    demo = _still_demo(capture_cfg)
+    t = np.linspace(0.0, demo.duration, 50)
+    assert np.all(_axis_angle_to(demo.camera_frames(t), demo.work_points(t)) < 1e-6)  # arccos near 1: 1e-8
+
+
+def test_the_head_turns_toward_the_work_and_keeps_its_residual(capture_cfg):
+    demo = _still_demo(capture_cfg, head_turn_deg=15.0)
+    demo.head_turn = np.array([np.radians(12.0), 0.0])  # a yaw-only start, about the vertical
+    t = np.array([0.0, demo.head_settle_time, 6.0])
+    cameras, work = demo.camera_frames(t), demo.work_points(t)
+    r = demo.head_residual
+    yaw = np.radians(12.0) * (r + (1 - r) * np.exp([0.0, -1.0, -6.0 / demo.head_settle_time]))
+    # A ray at elevation e turned by yaw about the vertical moves by arccos(sin^2 e + cos^2 e cos yaw).
+    ray = work - cameras[:, :3, 3]
+    e = np.arcsin(ray[:, 2] / np.linalg.norm(ray, axis=1))
+    expected = np.arccos(np.sin(e) ** 2 + np.cos(e) ** 2 * np.cos(yaw))
+    assert _axis_angle_to(cameras, work) == pytest.approx(expected, abs=1e-5)
+
+
+def test_the_left_hand_lifts_tilts_and_sets_the_bottle_down(capture_cfg):
+    demo = _still_demo(capture_cfg, lift_height=0.03, lift_tilt_deg=20.0)
+    demo.lift_height, demo.lift_tilt = 0.025, np.radians(18.0) * np.array([0.6, 0.8, 0.0])
+    t = np.linspace(0.0, demo.duration, 800)
+    frames, lifted = demo.bottle_frames(t), demo.lift(t)[:, 0] == 1.0
+    assert lifted.any() and not lifted[0] and not lifted[-1]
+    held = demo.hold(t)[:, 0]
+    # Lifted: 2.5 cm up; 18 deg of tilt, give or take the held bottle's own sway (at most 5 cm, 0.05 rad).
+    assert frames[lifted, 2, 3] == pytest.approx(0.025)
+    tilt = np.degrees(np.arccos(frames[:, 2, 2]))
+    assert np.all(np.abs(tilt[lifted] - 18.0) <= np.degrees(0.05) + 1e-6)
+    assert frames[0, 2, 3] == 0.0 and frames[-1, 2, 3] == 0.0 and held[-1] == 1.0

@@ -466,11 +466,34 @@ def test_tactile_threshold_is_the_configured_one():
         ({"image_size": 8}, "image_size"),
         ({"image_size": 2048}, "image_size"),
         ({"render_mode": "human"}, "render_mode"),
+        ({"bottles": []}, "bottles"),
+        ({"episode_length": 0}, "episode_length"),
+        ({"image_size": 64.7}, "image_size"),
+        ({"obs_keys": ()}, "obs_keys"),
     ],
 )
 def test_bad_arguments_raise_value_error_naming_them(kwargs, argument):
     with pytest.raises(ValueError, match=argument):
         _make(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [
+        (np.full(46, np.nan), "action: expected finite values, got nan at index 0"),
+        (np.r_[np.zeros(45), np.inf], "action: expected finite values, got inf at index 45"),
+        (np.zeros(40), r"action: expected shape \(46,\), got \(40,\)"),
+    ],
+)
+def test_bad_actions_are_refused_not_simulated(action, message):
+    env = _make(obs_keys=("joint_pos",))
+    try:
+        env.reset(seed=0)
+        with pytest.raises(ValueError, match=message):
+            env.step(action)
+        assert env.t == 0  # nothing reached the physics
+    finally:
+        env.close()
 
 
 def test_bad_bottle_option_on_reset():
@@ -491,3 +514,32 @@ def test_bottle_selection_respected():
         assert chosen <= set(load_config().bottles.unseen) and len(chosen) > 1
     finally:
         env.close()
+
+
+def test_user_bottles_join_the_env_after_the_procedural_set(tmp_path):
+    import trimesh
+
+    from vtao_lib.assets.bottles import load_bottle_from_files
+
+    body = trimesh.creation.cylinder(
+        0.033, 0.12, transform=trimesh.transformations.translation_matrix([0, 0, 0.06])
+    )
+    cap = trimesh.creation.cylinder(
+        0.016, 0.02, transform=trimesh.transformations.translation_matrix([0, 0, 0.13])
+    )
+    body.export(tmp_path / "body.stl")
+    cap.export(tmp_path / "cap.stl")
+    for selection, ids in (
+        (tmp_path, [15]),
+        ([2, load_bottle_from_files(tmp_path / "body.stl", tmp_path / "cap.stl", "u")], [2, 15]),
+    ):
+        env = _make(bottles=selection, obs_keys=("object_state",))
+        try:
+            assert env.bottle_ids == ids
+            obs, info = env.reset(seed=0, options={"bottle": 15})
+            assert info["bottle"] == 15
+            assert obs["object_state"][6:] == pytest.approx(
+                [0.066, 0.14, 0.066], abs=1e-6
+            )  # width, height, depth
+        finally:
+            env.close()

@@ -319,3 +319,27 @@ def test_figures_and_rollout_strip(curriculum_run, encoder_path, tmp_path):
         rl_figures.rollout_strip(frames, tmp_path / "rollout.png"),
     ]
     assert all(path.stat().st_size > 1000 for path in paths)
+
+
+def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(curriculum_run, encoder_path, tmp_path):
+    import trimesh
+
+    from vtao_lib.assets.bottles import load_bottle_folder
+    from vtao_lib.evaluate import evaluate_policy
+
+    for name, radius in (("mine", 0.03), ("yours", 0.027)):
+        folder = tmp_path / "bottles" / name
+        folder.mkdir(parents=True)
+        for part, r, h, z in (("body", radius, 0.11, 0.0), ("cap", 0.015, 0.02, 0.11)):
+            mesh = trimesh.creation.cylinder(
+                r, h, transform=trimesh.transformations.translation_matrix([0, 0, z + h / 2])
+            )
+            mesh.export(folder / f"{part}.stl")
+    _, final = curriculum_run
+    cfg = tiny_config()
+    once = dataclasses.replace(cfg.evaluation, episodes_per_bottle=1, robustness_episodes_per_bottle=0)
+    cfg = dataclasses.replace(cfg, evaluation=once)
+    user = load_bottle_folder(tmp_path / "bottles")
+    rows = evaluate_policy(cfg, "VTAO", 0, final, encoder_path, log=lambda _: None, user_bottles=user)
+    assert [(r["split"], r["bottle"]) for r in rows] == [("user", 15), ("user", 16)]
+    assert all(np.isfinite(r["cap_angle"]) for r in rows)

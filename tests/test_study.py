@@ -1,5 +1,6 @@
 """The learnability study's machinery: honesty-aware training, arm configs, and tiny resumable arm runs."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -11,7 +12,7 @@ import pytest
 
 from vtao_lib.config import load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
-from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty
+from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty
 
 ROOT = Path(__file__).resolve().parents[1]
 ARMS = sorted((ROOT / "config" / "study").glob("*.yaml"))
@@ -46,6 +47,22 @@ def _step(explained=0.0, unexplained=0.0, penetration=0.0, force=0.0) -> Honesty
 def test_breaks_honesty_by_hand(step, breaks):
     cfg = load_config().env
     assert breaks_honesty(step, cfg.honesty, cfg.training_signal) is breaks
+
+
+@pytest.mark.parametrize(
+    ("step", "penalty"),
+    [
+        (_step(penetration=0.003, force=14.9), 0.0),  # inside 75 % of both limits (3.75 mm, 15 N)
+        (_step(force=17.5), 2.0 * 0.5),  # half of the 15-20 N margin
+        (_step(force=30.0), 2.0 * 3.0),  # three margins beyond 15 N: it keeps growing past the limit
+        (_step(penetration=0.005), 2.0 * 1.0),  # 1.25 mm beyond 3.75 mm: one margin
+        (_step(penetration=0.004375, force=20.0), 2.0 * (0.5 + 1.0)),  # both add up
+    ],
+)
+def test_guard_penalty_by_hand(step, penalty):
+    cfg = load_config().env
+    signal = dataclasses.replace(cfg.training_signal, guard_weight=2.0, guard_margin=0.75)
+    assert guard_penalty(step, cfg.honesty, signal) == pytest.approx(penalty)
 
 
 def _spun_cap_step(training_signal: bool):

@@ -136,6 +136,12 @@ class TrainingSignalConfig:
         doc="a step breaks the limits when more than this share of its rotation is unexplained",
     )
     break_min_rotation: float = _f(lo=0.0, doc="rad; smaller step rotations are never judged unexplained")
+    guard_weight: float = _f(
+        lo=0.0, doc="per-step penalty for force or penetration inside the limits' margin, per margin width"
+    )
+    guard_margin: float = _f(
+        lo=0.0, hi=0.99, doc="share of the force and penetration limits where the guard penalty starts"
+    )
 
 
 @dataclass(frozen=True)
@@ -217,7 +223,15 @@ class CaptureConfig:
     raw_height: int = _f(lo=16, hi=4096, doc="raw camera image height, px")
     render_hands: str = _f(choices=("human", "robot"), doc="hands drawn in the ego view")
     timestamp_jitter: float = _f(lo=0.0, hi=0.05, doc="std of the PC receive-time jitter, s")
-    head_sway: float = _f(lo=0.0, hi=0.1, doc="amplitude of the head camera's motion, m")
+    head_sway: float = _f(lo=0.0, hi=0.1, doc="amplitude of the head's small unintended motion, m")
+    placement_range: float = _f(lo=0.0, hi=0.3, doc="bottle placed within +- this of the table centre, m")
+    head_offset: float = _f(lo=0.0, hi=0.2, doc="the head starts within +- this of the seated pose, m")
+    head_turn_deg: float = _f(lo=0.0, hi=45.0, doc="the head starts turned up to +- this from the work, deg")
+    head_settle_time: float = _f(lo=0.01, hi=10.0, doc="time constant of the head turning to the work, s")
+    head_residual: float = _f(lo=0.0, hi=1.0, doc="share of the initial turn the head keeps (eyes cover it)")
+    head_follow: float = _f(lo=0.0, hi=1.0, doc="share of the work point's motion the head follows")
+    lift_height: float = _f(lo=0.0, hi=0.2, doc="the left hand lifts the bottle up to this high, m")
+    lift_tilt_deg: float = _f(lo=0.0, hi=60.0, doc="and tilts it up to this far while holding it, deg")
     calibration_views: int = _f(lo=1, hi=100, doc="headset poses of the calibration record")
     marker_noise: float = _f(lo=0.0, hi=0.01, doc="std of mocap marker positions, m")
     detection_noise: float = _f(lo=0.0, hi=0.02, doc="std of board markers detected by the camera, m")

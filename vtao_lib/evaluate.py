@@ -10,7 +10,10 @@ force < 20 N). Episode e of bottle b resets with seed ``1_000_000 + 10_000 * see
 every method meets the same initial states, and none of the training resets.
 
     python -m vtao_lib.evaluate --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
-        [--encoder encoder.pt]
+        [--encoder encoder.pt] [--bottles FOLDER]
+
+``--bottles FOLDER`` evaluates on the user's bottles instead (``assets.bottles.load_bottle_folder``: one
+subfolder of body and cap meshes per bottle), split "user", ids after the procedural set's in name order.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from vtao_lib.assets.bottles import Bottle, load_bottle_folder
 from vtao_lib.atomic import write_atomic
 from vtao_lib.config import Config, load_config
 from vtao_lib.experiments import get_variant
@@ -63,8 +67,10 @@ def evaluate_policy(
     policy_path: str | Path,
     encoder_path: str | Path | None = None,
     log=print,
+    user_bottles: list[Bottle] | None = None,
 ) -> list[dict]:
-    """Every evaluation episode of one trained policy, as rows of :data:`COLUMNS`."""
+    """Every evaluation episode of one trained policy, as rows of :data:`COLUMNS` (on ``user_bottles``
+    instead of the seen and unseen sets when given)."""
     name = get_variant(variant).name
     device = torch.device("cpu")
     encoder = open_encoder(name, encoder_path, cfg, device)
@@ -72,7 +78,13 @@ def evaluate_policy(
     obs_keys, _, _ = policy_spec(name, cfg)
     ev = cfg.evaluation
     runs = [(1, ev.episodes_per_bottle), (ev.robustness_substeps_factor, ev.robustness_episodes_per_bottle)]
-    splits = {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
+    if user_bottles:
+        first = cfg.bottles.count  # the env numbers user bottles after the procedural set
+        splits = {"user": list(range(first, first + len(user_bottles)))}
+        selection = list(user_bottles)
+    else:
+        splits = {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
+        selection = [*cfg.bottles.seen, *cfg.bottles.unseen]
     rows = []
     for factor, episodes in runs:
         if episodes == 0:
@@ -80,7 +92,7 @@ def evaluate_policy(
         env_cfg = cfg if factor == 1 else with_substeps_scaled(cfg, factor)
         env = BimanualBottleCapEnv(
             stage=ev.stage,
-            bottles=[*cfg.bottles.seen, *cfg.bottles.unseen],
+            bottles=selection,
             obs_keys=obs_keys,
             config=env_cfg,
         )
@@ -131,11 +143,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--policy", type=Path, required=True, help="the final PPO zip of the evaluated stage")
     parser.add_argument("--encoder", type=Path, default=None)
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--bottles", type=Path, default=None, help="a folder of user bottles to evaluate on")
     args = parser.parse_args(argv)
     cfg = load_config(args.config)
     if cfg.rl.threads:
         torch.set_num_threads(cfg.rl.threads)
-    rows = evaluate_policy(cfg, args.variant, args.seed, args.policy, args.encoder)
+    user = load_bottle_folder(args.bottles) if args.bottles else None
+    rows = evaluate_policy(cfg, args.variant, args.seed, args.policy, args.encoder, user_bottles=user)
     write_rows(rows, args.out)
     print(f"wrote {args.out}: {len(rows)} episodes", flush=True)
 

@@ -22,6 +22,11 @@ CAP_HEIGHT_RANGE = (0.012, 0.022)  # m
 SEEN_IDS = tuple(range(10))
 UNSEEN_IDS = tuple(range(10, 15))
 SEAT_TOLERANCE = 0.002  # m, how far a user mesh may sit from where it is expected
+# What two Shadow hands can hold and turn (m): wider than the procedural ranges, tight enough that a mesh in
+# millimetres (1000x too large) or in decimetres is caught.
+PLAUSIBLE_BODY_HEIGHT = (0.03, 0.40)
+PLAUSIBLE_BODY_RADIUS = (0.01, 0.08)
+PLAUSIBLE_CAP_RADIUS = (0.005, 0.05)
 MESH_SUFFIXES = (".obj", ".stl")
 
 _SECTIONS = 64  # revolve segments; a multiple of 4 so the bounding box touches the nominal radius
@@ -265,6 +270,21 @@ def _check_body_frame(body: trimesh.Trimesh, path: pathlib.Path) -> None:
         )
 
 
+def _check_plausible_size(body: trimesh.Trimesh, cap: trimesh.Trimesh, path: pathlib.Path) -> None:
+    measured = {
+        "body height": (float(body.extents[2]), PLAUSIBLE_BODY_HEIGHT),
+        "body radius": (0.5 * float(max(body.extents[:2])), PLAUSIBLE_BODY_RADIUS),
+        "cap radius": (0.5 * float(max(cap.extents[:2])), PLAUSIBLE_CAP_RADIUS),
+    }
+    for what, (value, (lo, hi)) in measured.items():
+        if not lo <= value <= hi:
+            hint = " (is the mesh in millimetres? expected metres)" if value > 100 * hi else ""
+            raise BottleMeshError(
+                f"{path}: a bottle {what} of {value:.4g} is outside {lo:g}-{hi:g} m, "
+                f"what two hands hold{hint}"
+            )
+
+
 def _check_cap_seated(body: trimesh.Trimesh, cap: trimesh.Trimesh, path: pathlib.Path) -> None:
     gap = cap.bounds[0, 2] - body.bounds[1, 2]
     offset = np.linalg.norm(_xy_centre(cap) - _xy_centre(body))
@@ -284,6 +304,7 @@ def load_bottle_from_files(body_path: str | pathlib.Path, cap_path: str | pathli
     """
     body_path, cap_path = pathlib.Path(body_path), pathlib.Path(cap_path)
     body, cap = _load_mesh(body_path, "body"), _load_mesh(cap_path, "cap")
+    _check_plausible_size(body, cap, body_path)
     _check_body_frame(body, body_path)
     _check_cap_seated(body, cap, cap_path)
     body_ext, cap_ext = body.extents, cap.extents  # (3,), (3,)
@@ -296,3 +317,28 @@ def load_bottle_from_files(body_path: str | pathlib.Path, cap_path: str | pathli
         cap_radius=0.5 * float(max(cap_ext[:2])),
         cap_height=float(cap_ext[2]),
     )
+
+
+def _mesh_in(folder: pathlib.Path, stem: str) -> pathlib.Path:
+    found = [folder / f"{stem}{suffix}" for suffix in MESH_SUFFIXES if (folder / f"{stem}{suffix}").is_file()]
+    if len(found) != 1:
+        raise BottleMeshError(
+            f"{folder}: expected one {stem} mesh ({' or '.join(stem + s for s in MESH_SUFFIXES)}), "
+            f"found {len(found)}"
+        )
+    return found[0]
+
+
+def load_bottle_folder(folder: str | pathlib.Path) -> list[Bottle]:
+    """User bottles from a folder: one bottle per subfolder holding ``body`` and ``cap`` meshes (OBJ or STL),
+    named after the subfolder; or one bottle when the folder holds the pair itself."""
+    folder = pathlib.Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"bottle folder not found: {folder}")
+    own = [folder] if any((folder / f"body{s}").is_file() for s in MESH_SUFFIXES) else []
+    folders = own or sorted(d for d in folder.iterdir() if d.is_dir())
+    if not folders:
+        raise BottleMeshError(
+            f"{folder}: expected body and cap meshes in it or in its subfolders, found none"
+        )
+    return [load_bottle_from_files(_mesh_in(d, "body"), _mesh_in(d, "cap"), name=d.name) for d in folders]

@@ -174,7 +174,7 @@ def draw_demonstration(
     bottle_id = trajectory % cfg.bottle_count
     bottle = capture_bottles(cfg.bottle_seed, cfg.bottle_count)[bottle_id]
     duration = draw_duration(cfg, rng)
-    return demonstrate(trajectory, bottle_id, bottle, proportions, duration, rng), rng
+    return demonstrate(trajectory, bottle_id, bottle, proportions, duration, rng, cfg), rng
 
 
 def capture_trajectory(

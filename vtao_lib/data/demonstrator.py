@@ -4,7 +4,14 @@ One demonstration, drawn from a seed: the bottle stands on the table at the orig
 the left hand reaches the body from the +y side and closes around it; the right hand comes down over the
 cap, fingers first (as the RL right hand holds it), and unscrews it in repeated grasp-turn-release cycles:
 close the fingers on the cap, turn the forearm about the cap's axis, open, turn back. The bottle shifts
-and tilts a little while the hands hold it; the head, wearing the camera, sways.
+and tilts a little while the hands hold it.
+
+What a person varies from one capture to the next varies here, within the capture config's ranges: where
+the bottle stands on the table; how far the left hand lifts and tilts it while the cap is turned (set down
+again at the end); where the head starts and how far it is turned off the work. The head, wearing the
+camera, then turns toward the work (the cap, drawn toward the hands while they reach) with a first-order
+lag, stops a share short of it (the eyes take the rest of a gaze shift), leans with the reach, and sways.
+A round bottle's yaw is not observable, so its frame keeps the world's yaw, as in RL.
 
 Each finger closes until its glove sensors press a chosen depth into the bottle (solved per grasp against
 the bottle's collision cylinders), so tactile contact is geometry, not a label. The cap turns with the
@@ -21,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vtao_lib.assets.bottles import Bottle
+from vtao_lib.config import CaptureConfig
 from vtao_lib.data.contact import bottle_cylinders, press_depth
 from vtao_lib.data.human_hand import (
     HUMAN_JOINT_LIMITS,
@@ -175,6 +183,15 @@ class Demonstration:
     bottle_sway: Sway  # shift (m) of the grip frame while held
     bottle_tilt: Sway  # tilt (rad, x and y used) while held
     hold: Channel  # (1,) 0 before the left hand holds the bottle, 1 while it does
+    lift: Channel  # (1,) 0 on the table, 1 lifted by ``lift_height`` and tilted by ``lift_tilt``
+    lift_height: float  # m
+    lift_tilt: np.ndarray  # (3,) rotation vector (rad) about a horizontal axis
+    grasp_centre: np.ndarray  # (3,) mean of the two forearm grasp origins, grip frame
+    head_offset: np.ndarray  # (3,) m, the head's start off the seated pose
+    head_turn: np.ndarray  # (2,) rad, yaw and pitch of the start off the work
+    head_settle_time: float  # s
+    head_residual: float  # share of head_turn kept after the head settles
+    head_follow: float  # share of the work point's motion the head position follows
     head_sway: Sway
     gaze_sway: Sway
     hand_poses: tuple[PoseChannel, PoseChannel]  # right, left forearm frames in the grip frame
@@ -186,10 +203,13 @@ class Demonstration:
 
     def grip_frames(self, t: np.ndarray) -> np.ndarray:
         """(N,) -> (N, 4, 4) world frame at the bottle's base, tilted with it, without its yaw."""
-        held = self.hold(t)  # (N, 1)
+        held, lift = self.hold(t), self.lift(t)  # (N, 1), (N, 1)
         out = np.zeros((len(t), 4, 4))
-        out[:, :3, :3] = small_rotation(held * self.bottle_tilt(t) * np.array([1.0, 1.0, 0.0]))
-        shift = held * self.bottle_sway(t) * np.array([1.0, 1.0, 0.0])
+        tilt = held * self.bottle_tilt(t) * np.array([1.0, 1.0, 0.0]) + lift * self.lift_tilt  # (N, 3)
+        out[:, :3, :3] = small_rotation(tilt)
+        shift = held * self.bottle_sway(t) * np.array([1.0, 1.0, 0.0]) + lift * np.array(
+            [0, 0, self.lift_height]
+        )
         out[:, :3, 3], out[:, 3, 3] = self.bottle_position + shift, 1.0
         return out
 
@@ -228,9 +248,27 @@ class Demonstration:
             out.append(np.einsum("nij,nkj->nki", rot, local) + pos[:, None])
         return np.stack(out, axis=1)
 
+    def work_points(self, t: np.ndarray) -> np.ndarray:
+        """(N,) -> (N, 3) where the person looks: the cap (``TARGET`` carried with the bottle), drawn half
+        way toward the hands while they are away from their grasp (reaching, retreating)."""
+        grip = self.grip_frames(t)  # (N, 4, 4)
+        hands = self.forearm_frames(t)[:, :, :3, 3].mean(axis=1)  # (N, 3)
+        grasped = grip[:, :3, :3] @ self.grasp_centre + grip[:, :3, 3]  # (N, 3)
+        return grip[:, :3, :3] @ TARGET + grip[:, :3, 3] + 0.5 * (hands - grasped)
+
     def camera_frames(self, t: np.ndarray) -> np.ndarray:
-        """(N,) -> (N, 4, 4) world frames of the ego-centric camera (OpenCV axes)."""
-        return look_at(EYE + self.head_sway(t), TARGET + self.gaze_sway(t))
+        """(N,) -> (N, 4, 4) world frames of the ego-centric camera (OpenCV axes): the head starts off the
+        work by ``head_turn`` and turns toward it, keeping ``head_residual`` of the turn."""
+        work = self.work_points(t)  # (N, 3)
+        eye = EYE + self.head_offset + self.head_follow * (work - TARGET) + self.head_sway(t)  # (N, 3)
+        settle = self.head_residual + (1 - self.head_residual) * np.exp(-t / self.head_settle_time)  # (N,)
+        yaw, pitch = (settle[:, None] * self.head_turn).T  # (N,), (N,)
+        gaze = work + self.gaze_sway(t) - eye  # (N, 3)
+        right = np.cross(gaze, UP)
+        right /= np.linalg.norm(right, axis=-1, keepdims=True)
+        turned = np.einsum("nij,nj->ni", small_rotation(right * pitch[:, None]), gaze)
+        turned = np.einsum("nij,nj->ni", rot_z(yaw), turned)
+        return look_at(eye, eye + turned)
 
 
 # ----- the demonstrator ------------------------------------------------------------------------------
@@ -287,9 +325,16 @@ def clear_of_bottle(
 
 
 def demonstrate(
-    trajectory: int, bottle_id: int, bottle: Bottle, proportions: HandProportions, duration: float, rng
+    trajectory: int,
+    bottle_id: int,
+    bottle: Bottle,
+    proportions: HandProportions,
+    duration: float,
+    rng: np.random.Generator,
+    cfg: CaptureConfig,
 ) -> Demonstration:
-    """Draw one demonstration of ``duration`` s: its timing, grasps, turns and sways from ``rng``."""
+    """Draw one demonstration of ``duration`` s: its timing, grasps, turns and sways from ``rng``, its
+    placement, lift and head motion within ``cfg``'s ranges."""
     speed = rng.uniform(0.8, 1.25)
     press = rng.uniform(0.001, 0.0025)  # m, how hard the fingers squeeze
     spreads = (rng.uniform(0.0, 0.08), rng.uniform(0.0, 0.06))
@@ -319,6 +364,7 @@ def demonstrate(
     t_hold = t_left + 0.3 / speed + rng.uniform(0.3, 0.5) / speed
     left_curl = Channel(5).key(0.0, relaxed).key(t_left + 0.3 / speed, relaxed).key(t_hold, left_closed)
     hold = Channel(1).key(0.0, 0.0).key(t_left + 0.3 / speed, 0.0).key(t_hold, 1.0)
+    t_lifted = t_hold + rng.uniform(0.3, 0.5) / speed
 
     # Right hand: reach above the cap, descend, then grasp-turn-release cycles.
     t_above = t_left + rng.uniform(0.1, 0.4) / speed
@@ -347,6 +393,9 @@ def demonstrate(
     for channel in (right_curl, turn, cap, left_curl, hold):
         channel.hold(duration)
     left_pose.hold(duration)
+    lift = Channel(1).key(0.0, 0.0).key(t_hold, 0.0).key(max(t_lifted, t_hold), 1.0)
+    lift.hold(max(t, t_lifted)).key(max(duration, t, t_lifted), 0.0)  # set down as the right hand leaves
+    tilt_axis = rng.uniform(0.0, 2 * np.pi)
 
     return Demonstration(
         trajectory=trajectory,
@@ -354,13 +403,23 @@ def demonstrate(
         bottle=bottle,
         proportions=proportions,
         duration=duration,
-        bottle_position=np.array([*rng.uniform(-0.01, 0.01, 2), 0.0]),
+        bottle_position=np.array([*rng.uniform(-cfg.placement_range, cfg.placement_range, 2), 0.0]),
         bottle_yaw=0.0,  # a turned round bottle looks the same; its mocap frame is set upright, as in RL
         bottle_sway=Sway.draw(rng, rng.uniform(0.002, 0.004), 0.2, 0.8),
         bottle_tilt=Sway.draw(rng, rng.uniform(0.015, 0.05), 0.2, 0.8),
         hold=hold,
-        head_sway=Sway.draw(rng, 0.01, 0.1, 0.5),
-        gaze_sway=Sway.draw(rng, 0.01, 0.1, 0.4),
+        lift=lift,
+        lift_height=float(rng.uniform(0.0, cfg.lift_height)),
+        lift_tilt=np.radians(rng.uniform(0.0, cfg.lift_tilt_deg))
+        * np.array([np.cos(tilt_axis), np.sin(tilt_axis), 0]),
+        grasp_centre=0.5 * (right_grasp[:3, 3] + left_grasp[:3, 3]),
+        head_offset=rng.uniform(-cfg.head_offset, cfg.head_offset, 3),
+        head_turn=np.radians(rng.uniform(-cfg.head_turn_deg, cfg.head_turn_deg, 2)),
+        head_settle_time=cfg.head_settle_time,
+        head_residual=cfg.head_residual,
+        head_follow=cfg.head_follow,
+        head_sway=Sway.draw(rng, cfg.head_sway, 0.1, 0.5),
+        gaze_sway=Sway.draw(rng, cfg.head_sway, 0.1, 0.4),
         hand_poses=(right_pose, left_pose),
         turn=turn,
         cap=cap,

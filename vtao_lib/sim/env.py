@@ -21,19 +21,21 @@ forces < 20 N over the episode (``honesty.py``).
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Sequence
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
-from vtao_lib.assets.bottles import make_bottle_set, select_bottles
+from vtao_lib.assets.bottles import Bottle, load_bottle_folder, make_bottle_set, select_bottles
 from vtao_lib.assets.hand_model import JOINT_LIMITS, TACTILE_SENSORS
 from vtao_lib.config import Config, load_config
 from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
-from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, honest_success
+from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty, honest_success
 from vtao_lib.sim.rewards import RewardInputs, quaternion_angle, reward_terms
 from vtao_lib.sim.targets import smoothed_action
 
@@ -50,6 +52,9 @@ OBS_KEYS = (
 CAP_STATE_SPEED_BOUND = 10.0  # rad/s, the clip of the cap speed in ``cap_state``
 DEFAULT_OBS_KEYS = ("rgb", "tactile", "joint_pos", "joint_vel", "object_state")
 ACTION_DIM = 46  # 20 right-hand joints, 20 left-hand joints, 6 left-hand base DoF
+# "seen", "unseen", "all", ids of the procedural set, user Bottles (ids after the procedural ones, in order),
+# or a folder of user bottles (``assets.bottles.load_bottle_folder``)
+BottleSelection = str | os.PathLike | Bottle | Sequence[int | Bottle]
 
 
 class BimanualBottleCapEnv(gym.Env):
@@ -60,7 +65,7 @@ class BimanualBottleCapEnv(gym.Env):
     def __init__(
         self,
         stage: int = 1,
-        bottles: str | Sequence[int] = "seen",
+        bottles: BottleSelection = "seen",
         image_size: int | None = None,
         obs_keys: Sequence[str] = DEFAULT_OBS_KEYS,
         episode_length: int | None = None,
@@ -73,19 +78,26 @@ class BimanualBottleCapEnv(gym.Env):
         unknown = [k for k in obs_keys if k not in OBS_KEYS]
         if unknown:
             raise ValueError(f"obs_keys: unknown key {unknown[0]!r}; expected some of {list(OBS_KEYS)}")
+        if not obs_keys:
+            raise ValueError(f"obs_keys: expected at least one of {list(OBS_KEYS)}, got none")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.obs_keys = tuple(obs_keys)
-        self.image_size = int(image_size if image_size is not None else self.cfg.image_size)
+        self.image_size = _whole_number(
+            "image_size", image_size if image_size is not None else self.cfg.image_size
+        )
         if not 16 <= self.image_size <= 1024:
             raise ValueError(f"image_size: expected 16..1024 px, got {self.image_size}")
-        self.episode_length = int(episode_length if episode_length is not None else self.cfg.episode_length)
+        self.episode_length = _whole_number(
+            "episode_length", episode_length if episode_length is not None else self.cfg.episode_length
+        )
+        if self.episode_length < 1:
+            raise ValueError(f"episode_length: expected at least 1 control step, got {self.episode_length}")
         self.render_mode = render_mode
         self.training_signal = training_signal
         self.stage = stage
-        all_bottles = make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
         try:
-            self.bottle_ids = select_bottles(_bottle_spec(bottles, cfg), all_bottles)
+            all_bottles, self.bottle_ids = _resolve_bottles(bottles, cfg)
         except ValueError as err:
             raise ValueError(f"bottles: {err}") from err
         self.scene = make_scene(self.cfg, stage, all_bottles)
@@ -111,7 +123,13 @@ class BimanualBottleCapEnv(gym.Env):
         return self._observation(), self._info(self._quantities(0.0, False, q_right), {}, HonestyTracker())
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float64).reshape(ACTION_DIM)
+        action = np.asarray(action, dtype=np.float64)
+        if action.size != ACTION_DIM:
+            raise ValueError(f"action: expected shape ({ACTION_DIM},), got {action.shape}")
+        action = action.reshape(ACTION_DIM)
+        if not np.all(np.isfinite(action)):
+            bad = int(np.flatnonzero(~np.isfinite(action))[0])
+            raise ValueError(f"action: expected finite values, got {action[bad]} at index {bad}")
         self.applied_action = smoothed_action(self.applied_action, action, self.cfg.physics.action_ema)
         self.scene.apply_action(self.applied_action)
         measured = self.scene.step()
@@ -121,6 +139,10 @@ class BimanualBottleCapEnv(gym.Env):
         quantities = self._quantities(measured.d_theta / self.control_dt, measured.c_flag, q_right)
         self.cap_speed = quantities.v_c
         terms = reward_terms(self.stage, self._paid(quantities, measured.tracker), self.cfg.reward)
+        if self.training_signal and self.cfg.training_signal.guard_weight > 0:
+            terms["honesty_guard"] = -guard_penalty(
+                measured.tracker, self.cfg.honesty, self.cfg.training_signal
+            )
         honesty_break = breaks_honesty(measured.tracker, self.cfg.honesty, self.cfg.training_signal)
         obs = self._observation()
         physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(
@@ -282,13 +304,30 @@ class BimanualBottleCapEnv(gym.Env):
         )
 
 
-def _bottle_spec(bottles: str | Sequence[int], cfg: Config) -> str | list[int]:
-    if isinstance(bottles, str):
+def _resolve_bottles(bottles: BottleSelection, cfg: Config) -> tuple[list[Bottle], list[int]]:
+    """Every bottle the scene can load (the procedural set, then the user's) and the ids the env draws."""
+    procedural = make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
+    if isinstance(bottles, str | os.PathLike):
         named = {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
         if bottles in named:
-            return list(named[bottles])
-        return bottles
-    return [int(b) for b in bottles]
+            return procedural, select_bottles(list(named[bottles]), procedural)
+        if not Path(bottles).is_dir():
+            return procedural, select_bottles(str(bottles), procedural)
+        bottles = load_bottle_folder(bottles)
+    items = [bottles] if isinstance(bottles, Bottle) else list(bottles)
+    if not items:
+        raise ValueError("expected at least one bottle, got an empty selection")
+    user = [b for b in items if isinstance(b, Bottle)]
+    user_ids = iter(range(len(procedural), len(procedural) + len(user)))
+    ids = [next(user_ids) if isinstance(b, Bottle) else b for b in items]
+    return procedural + user, select_bottles(ids, procedural + user)
+
+
+def _whole_number(name: str, value) -> int:
+    """``value`` as an int, refusing one with a fractional part (64.7 px is not an image size)."""
+    if isinstance(value, bool) or not float(value).is_integer():
+        raise ValueError(f"{name}: expected a whole number, got {value!r}")
+    return int(value)
 
 
 def _obs_space(key: str, image_size: int) -> spaces.Space:

@@ -102,6 +102,20 @@ class HonestyTracker:
         return 1.0 if abs(total) < 1e-9 else self.explained / total
 
 
+def guard_penalty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingSignalConfig) -> float:
+    """A training penalty just inside the honesty limits, >= 0: ``guard_weight`` per margin width by which
+    the step's link force or penetration passes ``guard_margin`` of its limit (it keeps growing beyond the
+    limit), so that the learner feels a limit before it breaks it."""
+    total = 0.0
+    for value, limit in (
+        (step.max_contact_force, limits.max_contact_force),
+        (step.max_penetration, limits.max_penetration),
+    ):
+        start = signal.guard_margin * limit
+        total += max(value - start, 0.0) / (limit - start)
+    return signal.guard_weight * total
+
+
 def honest_success(
     cap_angle: float,
     tracker: HonestyTracker,
