@@ -35,7 +35,7 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/snakemake --lint
+	$(BIN)/python .ci/lint_workflow.py
 
 format: $(STAMP)
 	$(BIN)/ruff format .

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import yaml
 
-from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, to_dict
+from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, merge_profiles, read_profile, to_dict
 from vtao_lib.experiments import get_variant, pretrain_source
 
 configfile: f"{workflow.basedir}/config/default.yaml"
@@ -20,8 +20,19 @@ configfile: f"{workflow.basedir}/config/default.yaml"
 BASE = Path(workflow.basedir)
 PYTHON = sys.executable
 PAPERMILL = f"{PYTHON} -m papermill --kernel python3"
+
+
+def profile_config():
+    """The configuration as ``load_config`` resolves it: default.yaml, then each --configfile with its
+    ``inherit:`` chain (which Snakemake's own merge ignores), then the --config overrides."""
+    data = read_profile(BASE / "config" / "default.yaml")
+    for path in workflow.config_settings.configfiles:
+        data = merge_profiles(data, read_profile(path))
+    return merge_profiles(data, dict(workflow.config_settings.config))
+
+
 try:
-    CFG = config_from_dict(coerce_strings(config))
+    CFG = config_from_dict(coerce_strings(profile_config()))
 except ConfigError as err:
     raise WorkflowError(f"invalid configuration: {err}")
 PROFILE = CFG.name
@@ -74,7 +85,8 @@ DATASET_FIGURES = [
 
 
 def write_resolved_config():
-    """The validated, merged configuration as one file the notebooks read; rewritten only on change."""
+    """The validated, merged configuration as one file the notebooks read; rewritten only on change, and
+    only when the workflow runs (``onstart``: a dry run writes nothing)."""
     text = yaml.safe_dump(to_dict(CFG), sort_keys=False)
     path = Path(RESOLVED)
     if path.exists() and path.read_text() == text:
@@ -85,7 +97,8 @@ def write_resolved_config():
     tmp.replace(path)
 
 
-write_resolved_config()
+onstart:
+    write_resolved_config()
 
 
 def fingerprint(*sections):

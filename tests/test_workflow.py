@@ -62,6 +62,18 @@ def test_one_ablation_is_rerun_through_the_config(tmp_path):
     assert jobs["rl_stage1"] == 2 and jobs["evaluate"] == 2
 
 
+def test_inherit_is_followed_under_snakemake_and_a_dry_run_writes_nothing(tmp_path):
+    profile = tmp_path / "mine.yaml"
+    profile.write_text(f"inherit: {ROOT / 'config' / 'long.yaml'}\nname: mine\n")
+    args = ("-n", "--cores", "1", "--configfile", str(profile), "--config", "seeds=[0]")
+    run = _snakemake(*args, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    jobs = _job_counts(run.stdout + run.stderr)
+    assert jobs["capture"] == 16  # long.yaml's shards (default.yaml has 4), with --config on top: 1 seed
+    assert jobs["rl_stage1"] == ALL_RL_METHODS
+    assert "artifacts/mine/" in run.stdout and not (tmp_path / "artifacts").exists()
+
+
 def test_bad_config_fails_with_the_key_name(tmp_path):
     run = _snakemake("-n", "--cores", "1", "--config", "seed=-3", cwd=tmp_path)
     assert run.returncode != 0

@@ -430,6 +430,16 @@ def _read_profile(path: Path) -> dict:
     return data
 
 
+def read_profile(path: str | Path) -> dict:
+    """One YAML profile as a dict, its ``inherit:`` chain merged underneath (not validated)."""
+    return _read_profile(Path(path))
+
+
+def merge_profiles(base: dict, top: dict) -> dict:
+    """``top`` over ``base``, nested sections merged key by key (how ``inherit:`` and overrides combine)."""
+    return _deep_merge(base, top)
+
+
 def coerce_strings(data: Any) -> Any:
     """Scalars given as strings read as YAML ("3" -> 3, "0.5" -> 0.5, "True" -> True, "VTAO" stays).
 
