@@ -149,3 +149,27 @@ def test_object_state_errors_by_hand():
     predicted = true + [[0.03, 0.04, 0, 0, 0, np.pi / 2, 0, 0.01, 0]]  # 5 cm, 90 deg about z, 1 cm
     errors = pf.object_state_errors(predicted, true).iloc[0]
     assert errors.to_dict() == pytest.approx({"position_cm": 5.0, "rotation_deg": 90.0, "size_cm": 1.0})
+
+
+def test_a_non_finite_loss_stops_training_naming_the_batch_and_leaves_nothing(dataset, tmp_path, monkeypatch):
+    import re
+
+    from vtao_lib.data.dataset import VTAODataset
+    from vtao_lib.models import VTAOModel
+    from vtao_lib.pretrain import NonFiniteError
+
+    forward = VTAOModel.forward
+
+    def poisoned(self, batch, generator=None):
+        loss, terms, preds, masks = forward(self, batch, generator)
+        return loss * float("nan"), terms, preds, masks
+
+    monkeypatch.setattr(VTAOModel, "forward", poisoned)
+    out = tmp_path / "VTAO"
+    with pytest.raises(
+        NonFiniteError, match=r"VTAO training: non-finite loss nan on a batch of trajectories"
+    ) as err:
+        pretrain(tiny_config(epochs=1), "VTAO", dataset, out, log=lambda _: None)
+    named = {int(t) for t in re.search(r"trajectories \[([\d, ]+)\]", str(err.value)).group(1).split(",")}
+    assert named and named <= set(VTAODataset(dataset, split="train", require=()).trajectories)
+    assert not out.exists()

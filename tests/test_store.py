@@ -6,6 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
+from vtao_lib.data.dataset import VTAODataset
 from vtao_lib.data.store import (
     DatasetSchemaError,
     check_schema,
@@ -55,7 +56,7 @@ def merged(tmp_path_factory):
 
 def test_merge_round_trip(merged):
     with h5py.File(merged, "r") as h5:
-        assert h5.attrs["schema"] == "vtao-dataset" and h5.attrs["version"] == 1
+        assert h5.attrs["schema"] == "vtao-dataset" and h5.attrs["version"] == 2
         assert h5.attrs["config"] == ATTRS["config"] and h5.attrs["commit"] == "abc123"
         assert list(h5["data"]) == ["demo_1", "demo_2", "demo_3", "demo_12"]  # by trajectory id
         assert h5["data"].attrs["total"] == 18 and h5["data"].attrs["frame_rate"] == 30.0
@@ -119,9 +120,9 @@ def _delete(h5, key):
     del h5[key]
 
 
-def _replace(h5, key, shape):
+def _replace(h5, key, shape, checksum=True):
     del h5[key]
-    h5[key] = np.zeros(shape, np.float32)
+    h5.create_dataset(key, data=np.zeros(shape, np.float32), fletcher32=checksum)
 
 
 SCHEMA_ERRORS = {  # case -> (words of the error, change)
@@ -129,7 +130,11 @@ SCHEMA_ERRORS = {  # case -> (words of the error, change)
     "wrong shape": ("demo_3/joint_pos: shape", lambda h5: _replace(h5, "data/demo_3/joint_pos", (5, 47))),
     "wrong dtype": ("demo_1/tactile: dtype", lambda h5: _replace(h5, "data/demo_1/tactile", (4, 40))),
     "length": ("demo_1/object_state: length 3", lambda h5: _replace(h5, "data/demo_1/object_state", (3, 9))),
-    "version": ("version 2", lambda h5: h5.attrs.modify("version", 2)),
+    "version": ("version 3", lambda h5: h5.attrs.modify("version", 3)),
+    "no checksum": (
+        "demo_3/joint_pos: written without its fletcher32 checksum",
+        lambda h5: _replace(h5, "data/demo_3/joint_pos", (5, 48), checksum=False),
+    ),
     "schema": ("schema", lambda h5: h5.attrs.modify("schema", "robomimic")),
     "mask": ("mask/valid", lambda h5: _delete(h5, "mask/valid")),
 }
@@ -143,3 +148,35 @@ def test_schema_errors_name_the_demo_and_key(merged, tmp_path, case):
         change(h5)
     with pytest.raises(DatasetSchemaError, match=words):
         check_schema(broken)
+
+
+def test_flipped_bytes_fail_their_checksum_naming_the_demo_and_key(merged, tmp_path):
+    broken = shutil.copy(merged, tmp_path / "flipped.hdf5")
+    with h5py.File(broken, "r") as h5:
+        offset = h5["data/demo_2/object_state"].id.get_chunk_info(0).byte_offset
+    with open(broken, "r+b") as f:  # 16 bytes of demo_2's object_state, inverted on disk
+        f.seek(offset)
+        data = f.read(16)
+        f.seek(offset)
+        f.write(bytes(b ^ 0xFF for b in data))
+    with pytest.raises(
+        DatasetSchemaError, match=r"flipped.hdf5: demo_2/object_state: cannot be read: its checksum"
+    ):
+        VTAODataset(broken, horizon=2, split="all", require=("tactile", "joint_pos", "object_state"))
+
+
+def test_a_truncated_file_is_named(merged, tmp_path):
+    truncated = tmp_path / "truncated.hdf5"
+    truncated.write_bytes(merged.read_bytes()[:3000])
+    with pytest.raises(
+        DatasetSchemaError, match=r"truncated.hdf5: not a readable HDF5 file \(truncated or corrupt"
+    ):
+        check_schema(truncated)
+
+
+def test_non_finite_values_are_refused_naming_the_frame(merged, tmp_path):
+    broken = shutil.copy(merged, tmp_path / "nan.hdf5")
+    with h5py.File(broken, "a") as h5:
+        h5["data/demo_12/joint_pos"][1, 5] = np.nan  # through h5py: the checksum is rewritten and holds
+    with pytest.raises(DatasetSchemaError, match="nan.hdf5: demo_12/joint_pos: non-finite values at frame 1"):
+        VTAODataset(broken, horizon=2, split="all", require=("tactile", "joint_pos", "object_state"))

@@ -19,7 +19,7 @@ from vtao_lib.data.human_hand import bone_capsules
 from vtao_lib.data.images import crop_and_resize
 from vtao_lib.data.process import align, forearm_keypoints
 from vtao_lib.data.raw_format import read_raw_trajectory
-from vtao_lib.data.store import demo_name
+from vtao_lib.data.store import demo_name, open_h5
 from vtao_lib.figures import new_figure, save_png
 
 O_LABELS = (
@@ -55,7 +55,7 @@ def frame_grid(
     dataset_path: str | os.PathLike, path: str | os.PathLike, demos: int = 4, per_demo: int = 5
 ) -> Path:
     """Frames of a few trajectories, each with its tactile readout (right hand above, left below)."""
-    with h5py.File(dataset_path, "r") as h5:
+    with open_h5(dataset_path) as h5:
         names = _demos(h5)[:demos]
         fig = new_figure((200 * per_demo, 230 * len(names)))
         for row, name in enumerate(names):
@@ -103,7 +103,7 @@ def retargeting_figure(
 ) -> Path:
     """Per frame: the human hands, the retargeted robot hands from the same camera, and both skeletons."""
     raw = read_raw_trajectory(Path(raw_root) / f"traj_{trajectory:04d}")
-    with h5py.File(dataset_path, "r") as h5:
+    with open_h5(dataset_path) as h5:
         joint_pos = h5["data"][demo_name(trajectory)]["joint_pos"][:]  # (K, 48)
     frames = np.linspace(0.3 * len(joint_pos), len(joint_pos) - 1, n).astype(int)
     human, robot, m = _robot_renders(raw, joint_pos, frames, cfg)
@@ -141,7 +141,7 @@ def retargeting_figure(
 
 def tactile_rates(dataset_path: str | os.PathLike) -> pd.DataFrame:
     """Share of frames in which each of the 40 sensors reads 1 -> DataFrame (hand, sensor, rate)."""
-    with h5py.File(dataset_path, "r") as h5:
+    with open_h5(dataset_path) as h5:
         tactile = np.concatenate([h5["data"][n]["tactile"][:] for n in _demos(h5)])  # (N, 40)
     rates = tactile.mean(axis=0)
     return pd.DataFrame(
@@ -163,7 +163,7 @@ def tactile_rate_plot(rates: pd.DataFrame, path: str | os.PathLike) -> Path:
 
 
 def object_states(dataset_path: str | os.PathLike) -> np.ndarray:
-    with h5py.File(dataset_path, "r") as h5:
+    with open_h5(dataset_path) as h5:
         return np.concatenate([h5["data"][n]["object_state"][:] for n in _demos(h5)])  # (N, 9)
 
 
@@ -183,7 +183,7 @@ def object_state_plot(states: np.ndarray, path: str | os.PathLike) -> Path:
 def trajectory_table(dataset_path: str | os.PathLike) -> pd.DataFrame:
     """One row per trajectory: id, bottle, split, frames, seconds, cap angle, quality numbers."""
     rows = []
-    with h5py.File(dataset_path, "r") as h5:
+    with open_h5(dataset_path) as h5:
         valid = {name.decode() for name in h5["mask"]["valid"][:]}
         for name in _demos(h5):
             group = h5["data"][name]
@@ -230,7 +230,7 @@ def replay_in_env(cfg: Config, dataset_path: str | os.PathLike, trajectories: li
     window = cfg.env.physics.finger_action_window
     rows = []
     try:
-        with h5py.File(dataset_path, "r") as h5:
+        with open_h5(dataset_path) as h5:
             for k in trajectories:
                 q = h5["data"][demo_name(k)]["joint_pos"][::stride]  # (T, 48)
                 bottle = env.bottle_ids[k % len(env.bottle_ids)]

@@ -27,6 +27,7 @@ import argparse
 import csv
 import json
 import math
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -124,6 +125,20 @@ class LossMeter:
         return {name: value / self.frames for name, value in self.sums.items()}
 
 
+class NonFiniteError(RuntimeError):
+    """Training met a non-finite loss or weight; nothing after the last finite checkpoint is written."""
+
+
+def check_finite_loss(loss: Tensor, batch: dict, where: str) -> None:
+    """Stop on a NaN or infinite loss, naming the batch's trajectories (a corrupt frame is in one of them)."""
+    if not torch.isfinite(loss):
+        demos = sorted({int(d) for d in batch["demo"]})
+        raise NonFiniteError(
+            f"{where}: non-finite loss {loss.item()} on a batch of trajectories {demos}; stopped, and no "
+            f"checkpoint was written after it"
+        )
+
+
 def train_epoch(model, optimizer, loader, generator, device, bar: tqdm) -> dict[str, float]:
     """One pass over ``loader`` with AdamW steps; the epoch's mean losses."""
     model.train()
@@ -131,6 +146,7 @@ def train_epoch(model, optimizer, loader, generator, device, bar: tqdm) -> dict[
     for batch in loader:
         batch = to_device(batch, device)
         loss, terms, _, _ = model(batch, generator)
+        check_finite_loss(loss, batch, f"{model.variant.name} training")
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
@@ -149,6 +165,7 @@ def validate(model: VTAOModel, loader: DataLoader, generator: torch.Generator, d
     for batch in loader:
         batch = to_device(batch, device)
         loss, terms, _, _ = model(batch, generator)
+        check_finite_loss(loss, batch, f"{model.variant.name} validation")
         meter.add(loss, terms, len(batch["tactile"]))
     return meter.means()
 
@@ -219,8 +236,7 @@ def pretrain(
     if not variant.pretrained:
         raise ValueError(f"variant {variant.name} has no pre-trained encoder (it is trained by RL only)")
     dataset_path, out = Path(dataset_path), Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    device, epochs = resolve_device(cfg.device), cfg.pretrain.epochs
+    epochs = cfg.pretrain.epochs
     state = load_checkpoint(out / CHECKPOINT, cfg, variant) if (out / CHECKPOINT).exists() else None
     if state is not None and state["epoch"] == epochs and (out / METADATA).exists():
         log(f"{variant.name}: {out} already holds all {epochs} epochs")
@@ -229,7 +245,22 @@ def pretrain(
     if cfg.pretrain.threads:
         torch.set_num_threads(cfg.pretrain.threads)
 
-    splits = open_splits(cfg, variant, dataset_path)
+    fresh_folder = not out.exists() or not any(out.iterdir())  # Snakemake makes the folder of its outputs
+    try:
+        splits = open_splits(cfg, variant, dataset_path)
+        return _train(cfg, variant, splits, state, dataset_path, out, log)
+    except BaseException:
+        if fresh_folder and not (out / CHECKPOINT).exists():
+            shutil.rmtree(out, ignore_errors=True)  # leave nothing behind a run that wrote no epoch
+        raise
+
+
+def _train(
+    cfg: Config, variant: Variant, splits: dict, state: dict | None, dataset_path, out: Path, log
+) -> Path:
+    """The epochs ``pretrain`` still has to run, a checkpoint after each; then the encoder."""
+    device, epochs = resolve_device(cfg.device), cfg.pretrain.epochs
+    out.mkdir(parents=True, exist_ok=True)
     if state is None:
         stats = splits["train"].statistics()
         statistics = {k: (torch.from_numpy(s["mean"]), torch.from_numpy(s["std"])) for k, s in stats.items()}
@@ -255,6 +286,12 @@ def pretrain(
     with SummaryWriter(str(out / "tensorboard"), purge_step=done + 1) as board:
         for epoch in range(done + 1, epochs + 1):
             rows = run_epoch(cfg, model, optimizer, splits, epoch, device)
+            bad = [name for name, weight in model.state_dict().items() if not torch.isfinite(weight).all()]
+            if bad:
+                raise NonFiniteError(
+                    f"{variant.name} epoch {epoch}: non-finite weights ({bad[0]} and {len(bad) - 1} more); "
+                    f"the checkpoint of epoch {epoch - 1} is kept"
+                )
             history += rows
             checkpoint = {
                 "model": model.state_dict(), "optimizer": optimizer.state_dict(), "epoch": epoch,

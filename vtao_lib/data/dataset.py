@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from vtao_lib.data.store import DatasetSchemaError, check_schema
+from vtao_lib.data.store import DatasetSchemaError, check_schema, open_h5, read_array
 
 MODALITIES = ("rgb", "tactile", "joint_pos", "object_state", "hand_keypoints")
 LOW_DIM = ("tactile", "joint_pos", "object_state")  # always loaded, always in an item
@@ -47,7 +47,7 @@ class VTAODataset(Dataset):
             raise ValueError(f"require: unknown modalities {unknown}; known: {list(MODALITIES)}")
         self.path, self.horizon, self.in_memory = Path(path), int(horizon), in_memory
         self.per_frame = tuple(key for key in PER_FRAME if key in require)
-        with h5py.File(self.path, "r") as h5:
+        with open_h5(self.path) as h5:
             check_schema(h5, require_masks=split != "all")
             names = self._split_names(h5, split)
             for name in names:
@@ -77,7 +77,16 @@ class VTAODataset(Dataset):
         return sorted(names, key=lambda name: int(h5["data"][name].attrs["trajectory"]))
 
     def _concatenate(self, h5: h5py.File, key: str) -> np.ndarray:
-        return np.concatenate([h5["data"][name][key][()] for name in self.demo_names])
+        """``key`` of every demo of the split, one after the other; non-finite values are refused."""
+        parts = []
+        for name in self.demo_names:
+            where = f"{self.path.name}: {name}/{key}"
+            array = read_array(h5["data"][name][key], where)
+            if array.dtype.kind == "f" and not np.all(np.isfinite(array)):
+                finite_rows = np.isfinite(array.reshape(len(array), -1)).all(axis=1)  # (N,)
+                raise DatasetSchemaError(f"{where}: non-finite values at frame {int(np.argmin(finite_rows))}")
+            parts.append(array)
+        return np.concatenate(parts)
 
     def __len__(self) -> int:
         return int(self._starts[-1])
@@ -93,7 +102,8 @@ class VTAODataset(Dataset):
     def _per_frame(self, key: str, demo: int, frame: int) -> np.ndarray:
         if self.in_memory:
             return self._images[key][self._starts[demo] + frame]
-        return self._file()["data"][self.demo_names[demo]][key][frame]
+        name = self.demo_names[demo]
+        return read_array(self._file()["data"][name][key], f"{self.path.name}: {name}/{key}", frame)
 
     def __getitem__(self, index: int) -> dict:
         if not -len(self) <= index < len(self):

@@ -1,4 +1,4 @@
-"""The processed VTAO dataset in HDF5 (robomimic layout), schema ``vtao-dataset`` version 1.
+"""The processed VTAO dataset in HDF5 (robomimic layout), schema ``vtao-dataset`` version 2.
 
 File attrs: ``schema``, ``version``, ``config`` (the caller's YAML/JSON text), ``commit``, ``created_by``.
 ``data/`` (attrs ``total`` frames, ``frame_rate`` Hz) holds ``demo_<k>`` groups, k = trajectory id, with
@@ -13,9 +13,14 @@ attrs ``trajectory``, ``bottle_id``, ``num_samples`` (+ the caller's extra scala
 
 ``mask/train`` and ``mask/valid`` list demo names (fixed-length bytes); the split is by trajectory.
 Shards (``write_shard``) have no masks; ``merge_shards`` joins them and draws the split.
+
+Every demo dataset carries HDF5's fletcher32 checksum (version 2; version 1 had none): a flipped byte fails
+its read with the file, demo and key named (``open_h5``, ``read_array``) instead of passing on garbage.
 """
 
 import re
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import h5py
@@ -24,7 +29,7 @@ import numpy as np
 from vtao_lib.atomic import replacing
 
 SCHEMA = "vtao-dataset"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 # key -> (shape after the frame axis, dtype); "S" is the image side, the same in every demo.
 DEMO_ARRAYS = {
     "rgb": (("S", "S", 3), np.uint8),
@@ -43,6 +48,34 @@ _DEMO_NAME = re.compile(r"demo_(\d+)")
 
 class DatasetSchemaError(ValueError):
     """A dataset file that does not follow the schema; the message names the demo and the key."""
+
+
+@contextmanager
+def open_h5(path: str | Path) -> Iterator[h5py.File]:
+    """An HDF5 file opened for reading; one that is not HDF5 (truncated, overwritten) fails naming it."""
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"{path}: no such dataset file")
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError as err:
+        raise DatasetSchemaError(
+            f"{path}: not a readable HDF5 file (truncated or corrupt?); expected a dataset written by "
+            f"vtao_lib.data.store ({err})"
+        ) from err
+    try:
+        yield h5
+    finally:
+        h5.close()
+
+
+def read_array(dataset: h5py.Dataset, where: str, index=()) -> np.ndarray:
+    """``dataset[index]``; a read that fails (checksum mismatch, truncated file) names ``where``."""
+    try:
+        return dataset[index]
+    except OSError as err:
+        raise DatasetSchemaError(
+            f"{where}: cannot be read: its checksum fails or the file is truncated; rebuild it ({err})"
+        ) from err
 
 
 def demo_name(trajectory: int) -> str:
@@ -77,6 +110,7 @@ def _check_demo(where: str, group: h5py.Group, side: dict) -> int:
         _fail(isinstance(group.get(key), h5py.Dataset), f"{where}/{key}", "missing dataset")
         array = group[key]
         _fail(array.dtype == dtype, f"{where}/{key}", f"dtype must be {np.dtype(dtype)}, got {array.dtype}")
+        _fail(array.fletcher32, f"{where}/{key}", "written without its fletcher32 checksum")
         if "S" in shape and "S" not in side and array.ndim == 4:
             side["S"] = array.shape[1]
         expected = (length, *(side.get(d, -1) if isinstance(d, str) else d for d in shape))
@@ -86,7 +120,7 @@ def _check_demo(where: str, group: h5py.Group, side: dict) -> int:
             f"length {array.shape[0]} does not match num_samples {length}",
         )
         _fail(array.shape == expected, f"{where}/{key}", f"shape must be {expected}, got {array.shape}")
-    times = group["timestamps"][()]  # (N,)
+    times = read_array(group["timestamps"], f"{where}/timestamps")  # (N,)
     _fail(
         times[0] == 0.0 and bool(np.all(np.diff(times) > 0)),
         f"{where}/timestamps",
@@ -110,7 +144,7 @@ def _check_masks(where: str, h5: h5py.File, demos: set[str]) -> None:
 def check_schema(h5file: h5py.File | str | Path, require_masks: bool = True) -> None:
     """Raise DatasetSchemaError unless the file follows the schema (masks optional for shards)."""
     if not isinstance(h5file, h5py.File):
-        with h5py.File(h5file, "r") as h5:
+        with open_h5(h5file) as h5:
             return check_schema(h5, require_masks)
     where = Path(h5file.filename).name
     attrs = h5file.attrs
@@ -181,9 +215,11 @@ def _write_demo(data: h5py.Group, demo: dict) -> int:
         if array.dtype.kind == "f" and not np.all(np.isfinite(array)):
             raise ValueError(f"{name}/{key}: values must be finite")
         if key == "rgb":
-            group.create_dataset(key, data=array, chunks=(1, *array.shape[1:]), compression=RGB_COMPRESSION)
+            group.create_dataset(
+                key, data=array, chunks=(1, *array.shape[1:]), compression=RGB_COMPRESSION, fletcher32=True
+            )
         else:
-            group.create_dataset(key, data=array)
+            group.create_dataset(key, data=array, fletcher32=True)
     group.attrs.update(
         {"trajectory": int(demo["trajectory"]), "bottle_id": int(demo["bottle_id"]), "num_samples": length}
     )
@@ -241,8 +277,8 @@ def merge_shards(
     attrs as for ``write_shard``; every shard's frame_rate must equal attrs["frame_rate"].
     """
     _check_attrs(attrs)
-    shards = [h5py.File(path, "r") for path in shard_paths]
-    try:
+    with ExitStack() as stack:
+        shards = [stack.enter_context(open_h5(path)) for path in shard_paths]
         owner: dict[str, tuple[h5py.File, Path]] = {}
         for path, shard in zip(shard_paths, shards, strict=True):
             check_schema(shard, require_masks=False)
@@ -269,6 +305,3 @@ def merge_shards(
             check_schema(h5, require_masks=True)
 
         return _write_atomic(out_path, fill)
-    finally:
-        for shard in shards:
-            shard.close()
