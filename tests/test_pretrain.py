@@ -173,3 +173,29 @@ def test_a_non_finite_loss_stops_training_naming_the_batch_and_leaves_nothing(da
     named = {int(t) for t in re.search(r"trajectories \[([\d, ]+)\]", str(err.value)).group(1).split(",")}
     assert named and named <= set(VTAODataset(dataset, split="train", require=()).trajectories)
     assert not out.exists()
+
+
+def _stale_folders(out):
+    return sorted(p for p in out.iterdir() if p.name.startswith("stale-"))
+
+
+def test_a_changed_dataset_or_setting_starts_fresh_and_sets_the_old_run_aside(dataset, tmp_path):
+    data = shutil.copy(dataset, tmp_path / "vtao.h5")
+    out, logs = tmp_path / "VTAO", []
+    pretrain(tiny_config(epochs=1), "VTAO", data, out, log=logs.append)
+    first = torch.load(out / CHECKPOINT, weights_only=True)
+    with h5py.File(data, "a") as h5:  # the same schema and shapes, other content: a rebuilt dataset
+        h5["data/demo_1/object_state"][0, 0] += 0.01
+    pretrain(tiny_config(epochs=2), "VTAO", data, out, log=logs.append)
+    assert any("trained with another dataset; starting fresh" in line for line in logs)
+    assert not any("resuming" in line for line in logs)
+    (stale,) = _stale_folders(out)
+    assert torch.load(stale / CHECKPOINT, weights_only=True)["inputs"] == first["inputs"]
+    assert {p.name for p in stale.iterdir()} >= {CHECKPOINT, LOSSES, METADATA}
+    assert list(pd.read_csv(out / LOSSES).epoch.unique()) == [1, 2]  # a new run of 2 epochs
+    # A changed setting (frames_per_epoch) reruns the same way instead of failing.
+    changed = tiny_config(epochs=2)
+    changed = dataclasses.replace(changed, pretrain=dataclasses.replace(changed.pretrain, frames_per_epoch=8))
+    pretrain(changed, "VTAO", data, out, log=logs.append)
+    assert any("trained with another frames_per_epoch; starting fresh" in line for line in logs)
+    assert len(_stale_folders(out)) == 2 and (out / METADATA).exists()

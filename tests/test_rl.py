@@ -256,6 +256,14 @@ def test_stage_two_starts_from_the_stage_one_weights(curriculum_run, encoder_pat
         assert torch.equal(value, stage1[name]), name
     scratch = curriculum.train_stage(frozen, "VTAO", 0, 2, tmp_path / "b", encoder_path, **QUIET)
     assert any(not torch.equal(v, stage1[k]) for k, v in policy_parameters(scratch).items())
+    # Other weights to start from (by content): the finished stage 2 is set aside, never resumed.
+    logs = []
+    again = curriculum.train_stage(frozen, "VTAO", 0, 2, tmp_path / "a", encoder_path, init_from=scratch,
+                                   log=logs.append)  # fmt: skip
+    assert any("another inputs; starting fresh" in line for line in logs)
+    started_from = policy_parameters(scratch)
+    for name, value in policy_parameters(again).items():
+        assert torch.equal(value, started_from[name]), name
     with pytest.raises(ValueError, match="trained for variant VTAO, not Base"):
         curriculum.train_stage(
             frozen, "Base", 0, 2, tmp_path / "c", init_from=out / "stage1" / "stage1_final.zip"
@@ -281,8 +289,16 @@ def test_an_interrupted_stage_resumes_from_its_checkpoint(tmp_path):
     assert PPO.load(final, device="cpu").num_timesteps == 32
     assert json.loads((tmp_path / "stage1" / "state.json").read_text())["iterations"] == 2
     assert json.loads((tmp_path / "metadata.json").read_text())["iterations"] == 2
-    with pytest.raises(ValueError, match="another definition"):
-        curriculum.train_stage(tiny_config(stage1_iterations=3, gamma=0.5), "Base", 0, 1, tmp_path, **QUIET)
+    # Another setting: the old run is set aside (not deleted) and the stage trains afresh.
+    changed = tiny_config(stage1_iterations=3, stage2_iterations=0, gamma=0.5)
+    curriculum.train_stage(changed, "Base", 0, 1, tmp_path, log=logs.append)
+    assert any("another definition; starting fresh" in line for line in logs)
+    (stale,) = (tmp_path / "stage1").glob("stale-*")
+    assert (
+        json.loads((stale / "state.json").read_text())["iterations"] == 2
+        and (stale / "progress.csv").exists()
+    )
+    assert list(pd.read_csv(progress).iteration) == [1, 2, 3]
     frames = rollout_frames(curriculum.load_policy(final), cfg, "Base", 1, 2, seed=3)
     assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * 2  # rendered though Base sees no image
 

@@ -16,6 +16,10 @@ checkpoint ends with the same weights as an uninterrupted one, bit for bit on th
 and masks are the same but some kernels (e.g. the backward of gather and of attention) accumulate in a
 nondeterministic order, so the weights agree only to rounding.
 
+A checkpoint resumes only the run it belongs to: the same variant, settings and dataset content (its
+sha256). Otherwise it is set aside into ``stale-<time>/`` with the files it wrote, and training starts
+fresh (``vtao_lib.run_identity``).
+
 Variants without pre-training (VTA-Scr, Base, Base+Obj) have no encoder and are refused.
 
 CLI: ``python -m vtao_lib.pretrain --config CFG --variant NAME --dataset PATH --out DIR``.
@@ -54,8 +58,10 @@ from vtao_lib.data.store import DatasetSchemaError
 from vtao_lib.experiments import Variant, get_variant, pretrain_source
 from vtao_lib.models import VTAOModel, build_model, model_summary
 from vtao_lib.provenance import provenance
+from vtao_lib.run_identity import differences, input_digests, set_aside
 
 CHECKPOINT, ENCODER, METADATA, LOSSES = "checkpoint.pt", "encoder.pt", "metadata.json", "losses.csv"
+TENSORBOARD = "tensorboard"
 ENCODER_FORMAT = "vtao-encoder"
 TERMS = ("img", "tac", "act", "obj")
 CSV_COLUMNS = ("epoch", "split", "total", *TERMS, "seconds", "samples_per_s")
@@ -193,22 +199,26 @@ def training_definition(config: dict) -> dict:
     return {"seed": config["seed"], "image_size": config["dataset"]["processing"]["image_size"], **pretrain}
 
 
-def load_checkpoint(path: Path, cfg: Config, variant: Variant) -> dict:
-    """The checkpoint at ``path``, refused when it belongs to another variant or configuration."""
+def resumable_checkpoint(
+    out: Path, cfg: Config, variant: Variant, inputs: dict, log: Callable
+) -> dict | None:
+    """``out``'s checkpoint when it continues this run: the same variant, settings (``training_definition``)
+    and input digests, and no more epochs than asked. Any other is set aside (``run_identity.set_aside``,
+    with the losses and curves it wrote) and None returned: training starts fresh."""
+    path = out / CHECKPOINT
+    if not path.exists():
+        return None
     state = torch.load(path, map_location="cpu", weights_only=True)  # load_state_dict moves it
-    if state["variant"] != variant.name:
-        raise ValueError(f"{path} is a checkpoint of variant {state['variant']}, not {variant.name}")
-    stored, current = training_definition(state["config"]), training_definition(to_dict(cfg))
-    differ = sorted(key for key in current if stored.get(key) != current[key])
-    if differ:
-        raise ValueError(
-            f"{path} was trained with other settings ({', '.join(differ)}); use another out folder"
-        )
+    stored = {"variant": state["variant"], **training_definition(state["config"]), **state.get("inputs", {})}
+    current = {"variant": variant.name, **training_definition(to_dict(cfg)), **inputs}
+    differ = differences(stored, current)
     if state["epoch"] > cfg.pretrain.epochs:
-        raise ValueError(
-            f"{path} has {state['epoch']} epochs, more than pretrain.epochs = {cfg.pretrain.epochs}"
-        )
-    return state
+        differ.append(f"epochs ({state['epoch']} done, {cfg.pretrain.epochs} asked)")
+    if not differ:
+        return state
+    log(f"{variant.name}: {path} was trained with another {', '.join(differ)}; starting fresh")
+    set_aside(out, (CHECKPOINT, LOSSES, TENSORBOARD, ENCODER, METADATA), log)
+    return None
 
 
 def pretrain_config(data: dict) -> PretrainConfig:
@@ -237,7 +247,10 @@ def pretrain(
         raise ValueError(f"variant {variant.name} has no pre-trained encoder (it is trained by RL only)")
     dataset_path, out = Path(dataset_path), Path(out_dir)
     epochs = cfg.pretrain.epochs
-    state = load_checkpoint(out / CHECKPOINT, cfg, variant) if (out / CHECKPOINT).exists() else None
+    if not dataset_path.is_file():
+        raise FileNotFoundError(f"{dataset_path}: no such dataset file")
+    inputs = input_digests({"dataset": dataset_path})
+    state = resumable_checkpoint(out, cfg, variant, inputs, log)
     if state is not None and state["epoch"] == epochs and (out / METADATA).exists():
         log(f"{variant.name}: {out} already holds all {epochs} epochs")
         return out / ENCODER
@@ -248,7 +261,7 @@ def pretrain(
     fresh_folder = not out.exists() or not any(out.iterdir())  # Snakemake makes the folder of its outputs
     try:
         splits = open_splits(cfg, variant, dataset_path)
-        return _train(cfg, variant, splits, state, dataset_path, out, log)
+        return _train(cfg, variant, splits, state, inputs, dataset_path, out, log)
     except BaseException:
         if fresh_folder and not (out / CHECKPOINT).exists():
             shutil.rmtree(out, ignore_errors=True)  # leave nothing behind a run that wrote no epoch
@@ -256,7 +269,14 @@ def pretrain(
 
 
 def _train(
-    cfg: Config, variant: Variant, splits: dict, state: dict | None, dataset_path, out: Path, log
+    cfg: Config,
+    variant: Variant,
+    splits: dict,
+    state: dict | None,
+    inputs: dict,
+    dataset_path,
+    out: Path,
+    log,
 ) -> Path:
     """The epochs ``pretrain`` still has to run, a checkpoint after each; then the encoder."""
     device, epochs = resolve_device(cfg.device), cfg.pretrain.epochs
@@ -283,7 +303,7 @@ def _train(
     commit = provenance(cfg, CREATED_BY)["commit"]
     from torch.utils.tensorboard import SummaryWriter  # slow to import: only when training
 
-    with SummaryWriter(str(out / "tensorboard"), purge_step=done + 1) as board:
+    with SummaryWriter(str(out / TENSORBOARD), purge_step=done + 1) as board:
         for epoch in range(done + 1, epochs + 1):
             rows = run_epoch(cfg, model, optimizer, splits, epoch, device)
             bad = [name for name, weight in model.state_dict().items() if not torch.isfinite(weight).all()]
@@ -296,7 +316,7 @@ def _train(
             checkpoint = {
                 "model": model.state_dict(), "optimizer": optimizer.state_dict(), "epoch": epoch,
                 "variant": variant.name, "statistics": statistics, "image_size": image_size,
-                "config": to_dict(cfg), "commit": commit, "history": history,
+                "config": to_dict(cfg), "commit": commit, "history": history, "inputs": inputs,
             }  # fmt: skip
             write_atomic(out / CHECKPOINT, lambda f, c=checkpoint: torch.save(c, f))
             write_losses(out / LOSSES, history)

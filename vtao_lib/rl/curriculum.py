@@ -17,7 +17,9 @@ Layout of ``out_dir``::
     metadata.json                   written last, once the final stage is done
 
 A stage resumes from its latest checkpoint (every ``rl.checkpoint_every`` iterations), also when its
-iteration budget was raised; a finished stage returns at once.
+iteration budget was raised; a finished stage returns at once. A checkpoint of another run (other
+settings, another encoder or other stage-1 weights, by content hash) is set aside into ``stale-<time>/``
+and the stage starts fresh.
 
 CLI: ``python -m vtao_lib.rl.curriculum --config CFG --variant NAME --seed S --stage {1,2} --out DIR
 [--encoder PATH] [--init STAGE1_ZIP]``.
@@ -46,12 +48,15 @@ from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
 from vtao_lib.rl.policies import policy_spec
 from vtao_lib.rl.stage_checkpoint import (
+    CHECKPOINTS,
+    STATE,
     PeriodicCheckpoint,
     read_state,
     save_checkpoint,
     save_model,
     write_json,
 )
+from vtao_lib.run_identity import differences, input_digests, set_aside
 from vtao_lib.sim.env import BimanualBottleCapEnv
 
 CREATED_BY = "vtao_lib.rl.curriculum"
@@ -186,9 +191,12 @@ def train_stage(
     device = resolve_device(cfg.device)
     encoder = open_encoder(name, encoder_path, cfg, device)
     out, directory, final = Path(out_dir), stage_dir(out_dir, stage), final_model(out_dir, stage)
-    identity = {"variant": name, "seed": seed, "stage": stage, "definition": training_definition(cfg)}
-    state = read_state(directory)
-    done = check_resumable(state, identity, iterations, directory)
+    identity = {
+        "variant": name, "seed": seed, "stage": stage, "definition": training_definition(cfg),
+        "inputs": input_digests({"encoder": encoder_path, "init_from": init_from}),
+    }  # fmt: skip
+    state = resumable_state(read_state(directory), identity, iterations, directory, log)
+    done = 0 if state is None else state["iterations"]
     if done == iterations and final.exists():
         log(f"{name} stage {stage}: {directory} already holds all {iterations} iterations")
         if stage == last_stage(cfg) and not (out / METADATA).exists():
@@ -258,18 +266,23 @@ def reset_outputs(out: Path, directory: Path, final: Path, state: dict | None, d
         keep_iterations(directory / PROGRESS, done)
 
 
-def check_resumable(state: dict | None, identity: dict, iterations: int, directory: Path) -> int:
-    """Iterations already done in ``directory``; refuses a checkpoint of another run or a longer one."""
+def resumable_state(
+    state: dict | None, identity: dict, iterations: int, directory: Path, log: Callable[[str], None]
+) -> dict | None:
+    """The stage's checkpoint state when it continues this run: the same identity (method, seed, stage,
+    settings, and the digests of the encoder and of the stage-1 weights it started from) and no more
+    iterations than asked. Any other run is set aside (``run_identity.set_aside``) and None returned."""
     if state is None:
-        return 0
-    differ = sorted(key for key, value in identity.items() if state.get(key) != value)
-    if differ:
-        raise ValueError(f"{directory} holds a run with another {', '.join(differ)}; use another out folder")
+        return None
+    differ = differences(state, identity)
     if state["iterations"] > iterations:
-        raise ValueError(
-            f"{directory} has {state['iterations']} iterations, more than the {iterations} asked"
-        )
-    return state["iterations"]
+        differ.append(f"iteration budget ({state['iterations']} done, {iterations} asked)")
+    if not differ:
+        return state
+    log(f"{directory} holds a run with another {', '.join(differ)}; starting fresh")
+    final = final_model(directory.parent, identity["stage"]).name
+    set_aside(directory, (STATE, CHECKPOINTS, PROGRESS, TENSORBOARD, final), log)
+    return None
 
 
 def train_curriculum(
