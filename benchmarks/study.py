@@ -37,11 +37,13 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.atomic import replacing, write_atomic
 from vtao_lib.config import load_config, to_dict
+from vtao_lib.rl.demonstrations import clone_into_ppo, record_gait
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
-from vtao_lib.rl.privileged import evaluate_protocol, make_learner, make_vec_env
+from vtao_lib.rl.privileged import evaluate_protocol, make_learner, make_vec_env, observation_keys
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG_EVERY = 2048  # env steps between curve rows
+DEMO_SEED = 70_000  # reset seeds of the recorded gait episodes (neither training's nor evaluation's)
 LADDER = (("first", 1e-9), ("30%", 0.30), ("60%", 0.60))  # rung name, honest evaluation success reached
 EVAL_COLUMNS = (
     "timesteps",
@@ -211,7 +213,30 @@ class ArmRun:
             model.num_timesteps = 0  # stage 2 counts its own steps
             return model
         self.norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
-        return make_learner(self.norm, lc, self.seed)
+        model = make_learner(self.norm, lc, self.seed)
+        if lc.demo_episodes:
+            self.clone_gait(model)
+        return model
+
+    def clone_gait(self, model) -> None:
+        """Start the learner cloned from the gait's honest successes; evaluated at 0 steps."""
+        lc = self.cfg.learnability
+        if lc.algorithm != "ppo":
+            raise SystemExit(f"learnability.demo_episodes: behaviour cloning is for PPO, not {lc.algorithm}")
+        start = time.perf_counter()
+        demos = record_gait(self.cfg, self.stage, observation_keys(self.cfg), lc.demo_episodes, DEMO_SEED)
+        losses = clone_into_ppo(model, self.norm, demos, lc.demo_epochs, lc.batch_size, self.seed)
+        self.train_s = time.perf_counter() - start  # recording and cloning count as training time
+        record = {
+            "episodes": demos.episodes,
+            "kept_honest": demos.kept,
+            "steps": len(demos.actions),
+            **losses,
+        }
+        record["seconds"] = round(self.train_s, 1)
+        _write_text(self.dir / "demonstrations.json", json.dumps(record, indent=2))
+        print(f"[demos] {self.arm}/{self.seed} {json.dumps(record)}", file=sys.stderr, flush=True)
+        self.evaluate_and_checkpoint(model, 0)
 
     def _trim(self, timesteps: int) -> None:
         for name in ("curve.csv", "evals.csv"):

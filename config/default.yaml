@@ -108,6 +108,8 @@ learnability:
   eval_every: 30000
   buffer_size: 300000
   learning_starts: 5000
+  demo_episodes: 0             # > 0: PPO starts cloned from the scripted gait (rl/demonstrations.py)
+  demo_epochs: 50
 
 task_figures:
   image_sizes: [224, 96]

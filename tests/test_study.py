@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 
 from vtao_lib.config import load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
@@ -191,3 +192,45 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     refused = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert refused.returncode != 0 and "another configuration" in refused.stderr
     assert (run_dir / "evals.csv").read_bytes() == before
+
+
+def test_behaviour_cloning_fits_the_demonstrated_actions_and_returns():
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from vtao_lib.rl.demonstrations import Demonstrations, clone_into_ppo
+    from vtao_lib.rl.privileged import make_learner, make_vec_env
+
+    cfg = load_config(ROOT / "config" / "study" / "honest_ppo_mujoco.yaml")
+    lc = dataclasses.replace(cfg.learnability, n_steps=32, batch_size=32, net_arch=[64, 64])
+    norm = VecNormalize(make_vec_env(cfg, 1, 1, 0, training_signal=True), norm_reward=True, gamma=lc.gamma)
+    model = make_learner(norm, lc, 0)
+    rng = np.random.default_rng(0)
+    n = 200
+    observations = {
+        "joint_pos": rng.normal(0.0, 0.3, (n, 48)).astype(np.float32),
+        "joint_vel": rng.normal(0.0, 1.0, (n, 48)).astype(np.float32),
+        "object_state": rng.normal(0.0, 0.1, (n, 9)).astype(np.float32),
+    }
+    # A demonstrator whose action is a smooth function of the state, inside the action box.
+    actions = np.tanh(observations["joint_pos"][:, :46] * 2.0).astype(np.float32)  # [N, 46]
+    dones = np.arange(n) % 50 == 49  # four episodes of 50 steps
+    demos = Demonstrations(observations, actions, np.ones(n), dones, episodes=4, kept=4)
+
+    def action_mse() -> float:
+        norm.training = False
+        predicted, _ = model.predict(norm.normalize_obs(observations), deterministic=True)
+        norm.training = True
+        return float(np.mean((predicted - actions) ** 2))
+
+    before = action_mse()
+    losses = clone_into_ppo(model, norm, demos, epochs=200, batch_size=50, seed=0)
+    assert action_mse() < 0.1 * before and losses["action_mse"] < 0.1 * before
+    # The value head learns the discounted returns: a reward of 1 every step, episodes of 50 steps, so the
+    # first step of an episode is worth (1 - gamma^50) / (1 - gamma) rewards, scaled by the normaliser.
+    scale = 1.0 / np.sqrt(float(norm.ret_rms.var) + norm.epsilon)
+    first = {k: torch.as_tensor(v[:1]) for k, v in norm.normalize_obs(observations).items()}
+    expected = scale * (1 - lc.gamma**50) / (1 - lc.gamma)
+    with torch.no_grad():
+        value = float(model.policy.predict_values(first)[0, 0])
+    assert value == pytest.approx(expected, rel=0.15)
+    norm.close()

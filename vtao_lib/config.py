@@ -195,6 +195,8 @@ class LearnabilityConfig:
     eval_every: int = _f(lo=64, doc="environment steps between evaluations")
     buffer_size: int = _f(lo=64, doc="SAC replay buffer size, transitions")
     learning_starts: int = _f(lo=0, doc="SAC random-action steps before the first update")
+    demo_episodes: int = _f(lo=0, doc="PPO cloned from this many gait episodes' honest successes; 0: off")
+    demo_epochs: int = _f(lo=1, doc="behaviour-cloning epochs over the demonstrations")
 
 
 @dataclass(frozen=True)
