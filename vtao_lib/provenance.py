@@ -12,14 +12,22 @@ from vtao_lib.config import Config, to_dict
 REPO = Path(__file__).resolve().parents[1]
 
 
-def git_commit() -> str:
-    """HEAD of the package's checkout, "+dirty" when tracked files differ, "unknown" outside git."""
+# What makes an output: code, configuration, notebooks and the environment; never the outputs themselves.
+CODE_PATHS = (
+    "vtao_lib", "config", "notebooks", "benchmarks", "profiles", "Snakefile", "environment.lock",
+    "pyproject.toml", "Makefile",
+)  # fmt: skip
+
+
+def git_commit(repo: Path = REPO) -> str:
+    """HEAD of the checkout, "+dirty" when tracked code or configuration (``CODE_PATHS``) differs from it
+    (changed results do not count), "unknown" outside git."""
     try:
         head = subprocess.run(
-            ["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+            ["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+            ["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no", "--", *CODE_PATHS],
             capture_output=True, text=True, check=True,
         ).stdout.strip()  # fmt: skip
     except (OSError, subprocess.CalledProcessError):
