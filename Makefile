@@ -6,6 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 CORES ?= 2
 CONFIG ?= config/default.yaml
+PROFILE ?= $(notdir $(basename $(CONFIG)))  # the profile name: results/$(PROFILE)/
 
 .PHONY: reproduce test lint format bench times learnability study study-summary smoke dry-run clean-venv
 
@@ -49,7 +50,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/rl_speed.py --config $(CONFIG) --out results/benchmarks/rl_speed.json
 
 times: $(STAMP)   # the workflow's benchmark: files summed per rule
-	$(BIN)/python benchmarks/workflow_summary.py --profile $(notdir $(basename $(CONFIG))) --out results/benchmarks/workflow_$(notdir $(basename $(CONFIG))).json
+	$(BIN)/python benchmarks/workflow_summary.py --profile $(PROFILE) --out results/$(PROFILE)/workflow_times.json
 
 learnability: $(STAMP)   # about 50 min on 2 cores at the default scale
 	$(BIN)/python benchmarks/learnability.py --config $(CONFIG) --out artifacts/learnability

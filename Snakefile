@@ -13,7 +13,7 @@ from pathlib import Path
 import yaml
 
 from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, merge_profiles, read_profile, to_dict
-from vtao_lib.experiments import get_variant, pretrain_source
+from vtao_lib.experiments import TABLE1_METHODS, TABLE2_METHODS, get_variant, pretrain_source
 
 configfile: f"{workflow.basedir}/config/default.yaml"
 
@@ -38,6 +38,7 @@ except ConfigError as err:
 PROFILE = CFG.name
 RESOLVED = f"artifacts/config/{PROFILE}.yaml"
 ART = f"artifacts/{PROFILE}"  # large outputs of one profile: raw capture, dataset, checkpoints
+RESULTS = f"results/{PROFILE}"  # what a profile shows: figures, tables, eval, notebooks, runs (benchmark files)
 SHARDS = list(range(CFG.dataset.capture.shards))
 DATASET = f"{ART}/dataset/vtao.h5"
 # Encoders the configured methods need, each pre-trained once (v1 and v3 use VTA's and VT's).
@@ -57,7 +58,7 @@ def pretrain_figures(name):
         )
         if used
     ]
-    return [f"results/figures/pretrain_{name}_{kind}.png" for kind in kinds]
+    return [f"{RESULTS}/figures/pretrain_{name}_{kind}.png" for kind in kinds]
 
 
 # RL runs: one per distinct method (v1 and v3 are VTA and VT, trained once) and seed.
@@ -79,7 +80,7 @@ def encoder_arg(wildcards, input):
 
 
 DATASET_FIGURES = [
-    f"results/figures/dataset_{name}.png"
+    f"{RESULTS}/figures/dataset_{name}.png"
     for name in ("frames", "retargeting", "tactile_rates", "object_state", "lengths")
 ]
 
@@ -118,15 +119,15 @@ def fingerprint(*sections):
 
 rule all:
     input:
-        "results/figures/bottles.png",
-        "results/figures/scene.png",
-        f"results/notebooks/00_task_{PROFILE}.ipynb",
-        f"results/notebooks/01_dataset_{PROFILE}.ipynb",
-        expand(f"results/notebooks/02_pretrain_{{variant}}_{PROFILE}.ipynb", variant=PRETRAINED),
-        expand(f"results/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb", method=RL_METHODS, seed=SEEDS),
-        "results/tables/main.md",
-        "results/tables/ablation.md",
-        f"results/notebooks/05_report_{PROFILE}.html",
+        f"{RESULTS}/figures/bottles.png",
+        f"{RESULTS}/figures/scene.png",
+        f"{RESULTS}/notebooks/00_task_{PROFILE}.ipynb",
+        f"{RESULTS}/notebooks/01_dataset_{PROFILE}.ipynb",
+        expand(f"{RESULTS}/notebooks/02_pretrain_{{variant}}_{PROFILE}.ipynb", variant=PRETRAINED),
+        expand(f"{RESULTS}/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb", method=RL_METHODS, seed=SEEDS),
+        f"{RESULTS}/tables/main.md",
+        f"{RESULTS}/tables/ablation.md",
+        f"{RESULTS}/notebooks/05_report_{PROFILE}.html",
 
 
 rule task:
@@ -134,12 +135,13 @@ rule task:
     input:
         nb=BASE / "notebooks/00_task.ipynb",
     output:
-        nb=f"results/notebooks/00_task_{PROFILE}.ipynb",
-        bottles="results/figures/bottles.png",
-        scene="results/figures/scene.png",
-        ego="results/figures/ego_views.png",
-        rewards="results/figures/task_rewards.png",
+        nb=f"{RESULTS}/notebooks/00_task_{PROFILE}.ipynb",
+        bottles=f"{RESULTS}/figures/bottles.png",
+        scene=f"{RESULTS}/figures/scene.png",
+        ego=f"{RESULTS}/figures/ego_views.png",
+        rewards=f"{RESULTS}/figures/task_rewards.png",
     params:
+        figures_dir=f"{RESULTS}/figures",
         papermill=PAPERMILL,
         config=RESOLVED,
         settings=fingerprint("env", "bottles", "task_figures"),
@@ -147,14 +149,14 @@ rule task:
     log:
         f"logs/task_{PROFILE}.log",
     benchmark:
-        f"benchmarks/runs/task_{PROFILE}.tsv"
+        f"{RESULTS}/runs/task_{PROFILE}.tsv"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=20,
     shell:
         "{params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p image_size {params.image_size}"
-        " -p figures_dir results/figures > {log} 2>&1"
+        " -p figures_dir {params.figures_dir} > {log} 2>&1"
 
 
 rule capture:
@@ -169,7 +171,7 @@ rule capture:
     log:
         f"logs/capture_{PROFILE}_{{shard}}.log",
     benchmark:
-        f"benchmarks/runs/capture_{PROFILE}_{{shard}}.tsv"
+        f"{RESULTS}/runs/capture_{PROFILE}_{{shard}}.tsv"
     threads: 1
     resources:
         mem_mb=3000,
@@ -192,7 +194,7 @@ rule process:
     log:
         f"logs/process_{PROFILE}_{{shard}}.log",
     benchmark:
-        f"benchmarks/runs/process_{PROFILE}_{{shard}}.tsv"
+        f"{RESULTS}/runs/process_{PROFILE}_{{shard}}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
@@ -215,7 +217,7 @@ rule dataset:
     log:
         f"logs/dataset_{PROFILE}.log",
     benchmark:
-        f"benchmarks/runs/dataset_{PROFILE}.tsv"
+        f"{RESULTS}/runs/dataset_{PROFILE}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
@@ -232,9 +234,10 @@ rule dataset_report:
         dataset=DATASET,
         manifests=expand(f"{ART}/raw/shard_{{shard}}.json", shard=SHARDS),
     output:
-        nb=f"results/notebooks/01_dataset_{PROFILE}.ipynb",
+        nb=f"{RESULTS}/notebooks/01_dataset_{PROFILE}.ipynb",
         figures=DATASET_FIGURES,
     params:
+        figures_dir=f"{RESULTS}/figures",
         papermill=PAPERMILL,
         config=RESOLVED,
         settings=fingerprint("seed", "dataset", "env", "bottles"),
@@ -242,14 +245,14 @@ rule dataset_report:
     log:
         f"logs/dataset_report_{PROFILE}.log",
     benchmark:
-        f"benchmarks/runs/dataset_report_{PROFILE}.tsv"
+        f"{RESULTS}/runs/dataset_report_{PROFILE}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
         runtime=30,
     shell:
         "{params.papermill} {input.nb} {output.nb} -p config_path {params.config}"
-        " -p dataset_path {input.dataset} -p raw_root {params.raw_root} -p figures_dir results/figures"
+        " -p dataset_path {input.dataset} -p raw_root {params.raw_root} -p figures_dir {params.figures_dir}"
         " > {log} 2>&1"
 
 
@@ -270,7 +273,7 @@ rule pretrain:
     log:
         f"logs/pretrain_{PROFILE}_{{variant}}.log",
     benchmark:
-        f"benchmarks/runs/pretrain_{PROFILE}_{{variant}}.tsv"
+        f"{RESULTS}/runs/pretrain_{PROFILE}_{{variant}}.tsv"
     threads: 1
     resources:
         mem_mb=6000,
@@ -290,7 +293,7 @@ for _variant in PRETRAINED:
             dataset=DATASET,
             metadata=f"{ART}/pretrain/{_variant}/metadata.json",
         output:
-            nb=f"results/notebooks/02_pretrain_{_variant}_{PROFILE}.ipynb",
+            nb=f"{RESULTS}/notebooks/02_pretrain_{_variant}_{PROFILE}.ipynb",
             figures=pretrain_figures(_variant),
         params:
             papermill=PAPERMILL,
@@ -298,10 +301,11 @@ for _variant in PRETRAINED:
             settings=fingerprint("seed", "pretrain", "dataset.processing"),
             variant=_variant,
             run_dir=lambda wc, input: str(Path(input.metadata).parent),
+            figures_dir=f"{RESULTS}/figures",
         log:
             f"logs/pretrain_report_{PROFILE}_{_variant}.log",
         benchmark:
-            f"benchmarks/runs/pretrain_report_{PROFILE}_{_variant}.tsv"
+            f"{RESULTS}/runs/pretrain_report_{PROFILE}_{_variant}.tsv"
         threads: 1
         resources:
             mem_mb=4000,
@@ -309,7 +313,7 @@ for _variant in PRETRAINED:
         shell:
             "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
             " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
-            " -p figures_dir results/figures > {log} 2>&1"
+            " -p figures_dir {params.figures_dir} > {log} 2>&1"
 
 
 rule rl_stage1:
@@ -330,7 +334,7 @@ rule rl_stage1:
     log:
         f"logs/rl_stage1_{PROFILE}_{{method}}_{{seed}}.log",
     benchmark:
-        f"benchmarks/runs/rl_stage1_{PROFILE}_{{method}}_{{seed}}.tsv"
+        f"{RESULTS}/runs/rl_stage1_{PROFILE}_{{method}}_{{seed}}.tsv"
     threads: CFG.rl.n_envs
     resources:
         mem_mb=4000,
@@ -359,7 +363,7 @@ rule rl_stage2:
     log:
         f"logs/rl_stage2_{PROFILE}_{{method}}_{{seed}}.log",
     benchmark:
-        f"benchmarks/runs/rl_stage2_{PROFILE}_{{method}}_{{seed}}.tsv"
+        f"{RESULTS}/runs/rl_stage2_{PROFILE}_{{method}}_{{seed}}.tsv"
     threads: CFG.rl.n_envs
     resources:
         mem_mb=4000,
@@ -377,9 +381,10 @@ rule rl_report:
         encoder=lambda wc: encoder_of(wc.method),
         policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip",
     output:
-        nb=f"results/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb",
-        curves="results/figures/rl_{method}_{seed}_curves.png",
+        nb=f"{RESULTS}/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb",
+        curves=f"{RESULTS}/figures/rl_{{method}}_{{seed}}_curves.png",
     params:
+        figures_dir=f"{RESULTS}/figures",
         papermill=PAPERMILL,
         config=RESOLVED,
         settings=fingerprint("seed", "env", "bottles", "rl"),
@@ -391,7 +396,7 @@ rule rl_report:
     log:
         f"logs/rl_report_{PROFILE}_{{method}}_{{seed}}.log",
     benchmark:
-        f"benchmarks/runs/rl_report_{PROFILE}_{{method}}_{{seed}}.tsv"
+        f"{RESULTS}/runs/rl_report_{PROFILE}_{{method}}_{{seed}}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
@@ -399,7 +404,7 @@ rule rl_report:
     shell:
         "{params.papermill} {input.nb} {output.nb:q} -p variant {wildcards.method:q} -p seed {wildcards.seed}"
         " -p config_path {params.config} -p run_dir {params.run_dir:q} -p encoder_path '{params.encoder}'"
-        " -p figures_dir results/figures > {log:q} 2>&1"
+        " -p figures_dir {params.figures_dir} > {log:q} 2>&1"
 
 
 rule evaluate:
@@ -408,7 +413,8 @@ rule evaluate:
         encoder=lambda wc: encoder_of(wc.method),
         policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{CFG.evaluation.stage}/stage{CFG.evaluation.stage}_final.zip",
     output:
-        "results/eval/{method}/{seed}.csv",
+        csv=f"{RESULTS}/eval/{{method}}/{{seed}}.csv",
+        run=f"{RESULTS}/eval/{{method}}/{{seed}}.json",
     params:
         python=PYTHON,
         config=RESOLVED,
@@ -420,48 +426,51 @@ rule evaluate:
     log:
         f"logs/evaluate_{PROFILE}_{{method}}_{{seed}}.log",
     benchmark:
-        f"benchmarks/runs/evaluate_{PROFILE}_{{method}}_{{seed}}.tsv"
+        f"{RESULTS}/runs/evaluate_{PROFILE}_{{method}}_{{seed}}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
         runtime=120,
     shell:
         "{params.python} -m vtao_lib.evaluate --config {params.config} --variant {wildcards.method:q}"
-        " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output:q} > {log:q} 2>&1"
+        " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output.csv:q} > {log:q} 2>&1"
 
 
 rule report:
     """The paper's tables and figures beside its numbers, rendered to HTML."""
     input:
         nb=BASE / "notebooks/05_report.ipynb",
-        evals=expand("results/eval/{method}/{seed}.csv", method=RL_METHODS, seed=SEEDS),
+        evals=expand(f"{RESULTS}/eval/{{method}}/{{seed}}.csv", method=RL_METHODS, seed=SEEDS),
         curves=expand(f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip", method=RL_METHODS, seed=SEEDS),
         pretrain=[f for v in PRETRAINED for f in pretrain_figures(v)],
     output:
-        nb=f"results/notebooks/05_report_{PROFILE}.ipynb",
-        html=f"results/notebooks/05_report_{PROFILE}.html",
-        main="results/tables/main.md",
-        ablation="results/tables/ablation.md",
+        nb=f"{RESULTS}/notebooks/05_report_{PROFILE}.ipynb",
+        html=f"{RESULTS}/notebooks/05_report_{PROFILE}.html",
+        main=f"{RESULTS}/tables/main.md",
+        ablation=f"{RESULTS}/tables/ablation.md",
     params:
+        figures_dir=f"{RESULTS}/figures",
+        eval_dir=f"{RESULTS}/eval",
+        tables=f"{RESULTS}/tables",
+        notebooks=f"{RESULTS}/notebooks",
         papermill=PAPERMILL,
         python=PYTHON,
         config=RESOLVED,
-        methods=lambda wc: json.dumps(list(CFG.variants)),
-        seeds=json.dumps(SEEDS),
+        methods=json.dumps(list(dict.fromkeys(TABLE1_METHODS + TABLE2_METHODS))),
         aliases=json.dumps(RL_ALIASES),
         rl_dir=lambda wc, input: str(Path(input.curves[0]).parents[3]),
         html_name=f"05_report_{PROFILE}",
     log:
         f"logs/report_{PROFILE}.log",
     benchmark:
-        f"benchmarks/runs/report_{PROFILE}.tsv"
+        f"{RESULTS}/runs/report_{PROFILE}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
         runtime=30,
     shell:
-        "({params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p eval_dir results/eval"
-        " -p rl_dir {params.rl_dir} -p figures_dir results/figures -p tables_dir results/tables"
-        " -y '{{methods: {params.methods}, seeds: {params.seeds}, aliases: {params.aliases}}}'"
-        " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir results/notebooks"
+        "({params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p eval_dir {params.eval_dir}"
+        " -p rl_dir {params.rl_dir} -p figures_dir {params.figures_dir} -p tables_dir {params.tables}"
+        " -y '{{methods: {params.methods}, aliases: {params.aliases}}}'"
+        " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir {params.notebooks}"
         " --output {params.html_name}) > {log} 2>&1"

@@ -187,7 +187,7 @@ def test_write_table_and_readme(aggregated, tmp_path):
     text = md.read_text()
     assert text.startswith("# Main\n") and "| VTAO | 58±38 [" in text and "commit `0123abc`" in text
     readme = rep.readme_main_table(main, PROVENANCE)
-    assert rep.markdown_table(main) in readme and "results/tables/main.md" in readme
+    assert rep.markdown_table(main) in readme and "results/default/tables/main.md" in readme
     assert sorted(p.name for p in (tmp_path / "tables").iterdir()) == ["main.csv", "main.json", "main.md"]
 
 

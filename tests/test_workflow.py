@@ -88,22 +88,22 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
     first = _snakemake("--cores", "2", "--configfile", smoke, cwd=tmp_path)
     assert first.returncode == 0, first.stderr[-3000:]
     for name in (
-        "results/figures/bottles.png",
-        "results/figures/scene.png",
-        "results/notebooks/00_task_smoke.ipynb",
-        "results/notebooks/01_dataset_smoke.ipynb",
-        "results/figures/dataset_frames.png",
+        "results/smoke/figures/bottles.png",
+        "results/smoke/figures/scene.png",
+        "results/smoke/notebooks/00_task_smoke.ipynb",
+        "results/smoke/notebooks/01_dataset_smoke.ipynb",
+        "results/smoke/figures/dataset_frames.png",
         "artifacts/smoke/dataset/vtao.h5",
         "artifacts/smoke/pretrain/VTAO/encoder.pt",
-        "results/figures/pretrain_VTAO_image.png",
-        "results/notebooks/02_pretrain_VTAO_smoke.ipynb",
-        "results/notebooks/03_rl_VTAO_0_smoke.ipynb",
-        "results/figures/rl_Base_0_curves.png",
-        "results/eval/VTAO/0.csv",
-        "results/eval/Base/0.csv",
-        "results/tables/main.md",
-        "results/tables/ablation.md",
-        "results/notebooks/05_report_smoke.html",
+        "results/smoke/figures/pretrain_VTAO_image.png",
+        "results/smoke/notebooks/02_pretrain_VTAO_smoke.ipynb",
+        "results/smoke/notebooks/03_rl_VTAO_0_smoke.ipynb",
+        "results/smoke/figures/rl_Base_0_curves.png",
+        "results/smoke/eval/VTAO/0.csv",
+        "results/smoke/eval/Base/0.csv",
+        "results/smoke/tables/main.md",
+        "results/smoke/tables/ablation.md",
+        "results/smoke/notebooks/05_report_smoke.html",
     ):
         assert (tmp_path / name).stat().st_size > 1000, name
     again = _snakemake("--cores", "2", "--configfile", smoke, cwd=tmp_path)
@@ -118,3 +118,14 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
     assert (
         jobs.get("rl_stage1") == 1 and jobs.get("report") == 1
     )  # VTAO's runs follow its encoder; Base's do not
+    # Rerunning one method's part (Base) rewrites the report, which still lists VTAO's run beside Base's.
+    partial = _snakemake("--cores", "2", "--configfile", smoke, "--config", "variants=[Base]", cwd=tmp_path)
+    assert partial.returncode == 0, partial.stderr[-3000:]
+    rows = {
+        line.split("|")[1].strip(): line
+        for line in (tmp_path / "results/smoke/tables/main.md").read_text().splitlines()
+        if line.startswith("| ")
+    }
+    for method in ("VTAO", "Base"):
+        assert "not run" not in rows[method] and "1 seed, run " in rows[method], rows[method]
+    assert "not run" in rows["VTA"]

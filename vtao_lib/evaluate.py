@@ -12,6 +12,7 @@ every method meets the same initial states, and none of the training resets.
     python -m vtao_lib.evaluate --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
         [--encoder encoder.pt] [--bottles FOLDER]
 
+Beside the CSV, ``<seed>.json`` records the run (profile, commit, time) for the report.
 ``--bottles FOLDER`` evaluates on the user's bottles instead (``assets.bottles.load_bottle_folder``: one
 subfolder of body and cap meshes per bottle), split "user", ids after the procedural set's in name order.
 """
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import time
 from pathlib import Path
 
@@ -30,6 +32,7 @@ from vtao_lib.assets.bottles import Bottle, load_bottle_folder
 from vtao_lib.atomic import write_atomic
 from vtao_lib.config import Config, load_config
 from vtao_lib.experiments import get_variant
+from vtao_lib.provenance import git_commit
 from vtao_lib.rl.curriculum import load_policy, open_encoder
 from vtao_lib.rl.encoder_features import encoder_observation
 from vtao_lib.rl.policies import policy_spec
@@ -121,8 +124,14 @@ def evaluate_policy(
     return rows
 
 
-def write_rows(rows: list[dict], path: str | Path) -> Path:
-    """The rows as a CSV, written to a temporary file and renamed."""
+def run_record(path: str | Path) -> Path:
+    """The sidecar of an evaluation CSV: ``<stem>.json`` beside it, naming the run (commit, time)."""
+    return Path(path).with_suffix(".json")
+
+
+def write_rows(rows: list[dict], path: str | Path, cfg: Config | None = None) -> Path:
+    """The rows as a CSV, written to a temporary file and renamed; with ``cfg``, then its run record
+    (profile, commit, UTC time: the report says which run each method's numbers come from)."""
 
     def write(f) -> None:
         writer = csv.DictWriter(f, fieldnames=COLUMNS)
@@ -130,7 +139,16 @@ def write_rows(rows: list[dict], path: str | Path) -> Path:
         for row in rows:
             writer.writerow({k: (int(v) if isinstance(v, (bool, np.bool_)) else v) for k, v in row.items()})
 
-    return write_atomic(path, write, binary=False)
+    written = write_atomic(path, write, binary=False)
+    if cfg is not None:
+        record = {
+            "profile": cfg.name,
+            "commit": git_commit(),
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "episodes": len(rows),
+        }
+        write_atomic(run_record(path), lambda f: f.write(json.dumps(record, indent=2) + "\n"), binary=False)
+    return written
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -150,7 +168,7 @@ def main(argv: list[str] | None = None) -> None:
         torch.set_num_threads(cfg.rl.threads)
     user = load_bottle_folder(args.bottles) if args.bottles else None
     rows = evaluate_policy(cfg, args.variant, args.seed, args.policy, args.encoder, user_bottles=user)
-    write_rows(rows, args.out)
+    write_rows(rows, args.out, cfg)
     print(f"wrote {args.out}: {len(rows)} episodes", flush=True)
 
 

@@ -2,7 +2,7 @@
 
 Inputs, written by the RL rules:
 
-* per-episode evaluation CSVs, ``results/eval/{method}/{seed}.csv``, with :data:`EPISODE_COLUMNS`
+* per-episode evaluation CSVs, ``results/<profile>/eval/{method}/{seed}.csv``, with :data:`EPISODE_COLUMNS`
   (``success``: cap turned more than 4 rad, the paper's definition; ``honest_success``: a success whose
   rotation is >= 80 % explained by touching hand points, penetration < 5 mm, contact force < 20 N;
   ``substeps_factor`` 1 is normal physics, the robustness check doubles the substeps);
@@ -264,12 +264,45 @@ def _cell(aggregated: pd.DataFrame, method: str | None, split: str, factor: int,
     return f"{row[f'{metric}_text']} [{low}–{high}]"
 
 
-def _data_note(aggregated: pd.DataFrame, method: str, source: str | None) -> str:
+def _data_note(
+    aggregated: pd.DataFrame, method: str, source: str | None, runs: Mapping[str, str] | None = None
+) -> str:
     if source is None:
         return NOT_RUN
     seeds = int(aggregated.loc[aggregated.method == source, "seeds"].max())
-    runs = f"{seeds} seed{'s' if seeds > 1 else ''}"
-    return runs if source == method else f"{source}'s runs ({method} = {source}), {runs}"
+    note = f"{seeds} seed{'s' if seeds > 1 else ''}"
+    if runs and runs.get(source):
+        note += f", {runs[source]}"
+    return note if source == method else f"{source}'s runs ({method} = {source}), {note}"
+
+
+def evaluation_files(eval_dir: str | os.PathLike, methods: Iterable[str]) -> dict[str, dict[int, Path]]:
+    """{method: {seed: its evaluation CSV}} of every CSV under ``eval_dir/<method>/<seed>.csv``, whichever
+    run wrote it: a partial rerun replaces its methods' files and leaves the others' in place."""
+    found = {}
+    for method in methods:
+        csvs = [p for p in Path(eval_dir, method).glob("*.csv") if p.stem.isdigit()]
+        found[method] = {int(p.stem): p for p in sorted(csvs, key=lambda p: int(p.stem))}
+    return found
+
+
+def run_labels(files: Mapping[str, Mapping[int, Path]]) -> dict[str, str]:
+    """{method: "run <commit> <date>"} from the run records beside its evaluation CSVs (``<seed>.json``,
+    ``vtao_lib.evaluate.run_record``); several runs are listed, a CSV without a record reads "run unknown"."""
+    labels = {}
+    for method, seeds in files.items():
+        runs = []
+        for csv_path in seeds.values():
+            record_path = csv_path.with_suffix(".json")
+            if record_path.exists():
+                record = json.loads(record_path.read_text())
+                runs.append(f"{record['commit'][:7]}{'+dirty' * record['commit'].endswith('+dirty')} "
+                            f"{record['finished'][:10]}")  # fmt: skip
+            else:
+                runs.append("unknown")
+        if runs:
+            labels[method] = "run " + ", ".join(dict.fromkeys(runs))
+    return labels
 
 
 def _result_columns(aggregated: pd.DataFrame, method: str, source: str | None) -> dict[str, str]:
@@ -295,10 +328,12 @@ def main_table(
     aliases: Mapping[str, str] | None = None,
     robustness_factor: int = 2,
     methods: Sequence[str] = TABLE1_METHODS,
+    runs: Mapping[str, str] | None = None,
 ) -> pd.DataFrame:
     """Fig. 4's methods in Table 1's order: Method, Honest seen, Honest unseen, Seen, Paper seen, Unseen,
     Paper unseen, the robustness column (honest success on seen bottles with the substeps multiplied by
-    ``robustness_factor``) and Data (seeds, the alias used, or "not run")."""
+    ``robustness_factor``) and Data (seeds, the alias used, the run of ``runs`` (``run_labels``), or
+    "not run")."""
     sources = data_sources(methods, aggregated.method, aliases)
     rows = []
     for method, source in sources.items():
@@ -306,11 +341,13 @@ def main_table(
         row[robustness_column(robustness_factor)] = _cell(
             aggregated, source, "seen", robustness_factor, "honest_success"
         )
-        rows.append({**row, "Data": _data_note(aggregated, method, source)})
+        rows.append({**row, "Data": _data_note(aggregated, method, source, runs)})
     return pd.DataFrame(rows)
 
 
-def ablation_table(aggregated: pd.DataFrame, aliases: Mapping[str, str] | None = None) -> pd.DataFrame:
+def ablation_table(
+    aggregated: pd.DataFrame, aliases: Mapping[str, str] | None = None, runs: Mapping[str, str] | None = None
+) -> pd.DataFrame:
     """Table 2: Method (VTAO as "Ours (VTAO)"), Tac, Act, PredictAct, ActToken, Obj, then the result
     columns of :func:`main_table` (ours beside the paper's) and Data."""
     sources = data_sources(TABLE2_METHODS, aggregated.method, aliases)
@@ -318,7 +355,7 @@ def ablation_table(aggregated: pd.DataFrame, aliases: Mapping[str, str] | None =
     for method, source in sources.items():
         row = {"Method": TABLE2_NAMES.get(method, method), **table2_row(get_variant(method))}
         row |= _result_columns(aggregated, method, source)
-        rows.append({**row, "Data": _data_note(aggregated, method, source)})
+        rows.append({**row, "Data": _data_note(aggregated, method, source, runs)})
     return pd.DataFrame(rows)
 
 
@@ -360,7 +397,7 @@ def write_table(
 
 
 def readme_main_table(
-    main: pd.DataFrame, provenance: Mapping, table_path: str = "results/tables/main.md"
+    main: pd.DataFrame, provenance: Mapping, table_path: str = "results/default/tables/main.md"
 ) -> str:
     """The README's results section body: caption, the main table and where it came from."""
     return f"{MAIN_CAPTION}\n\n{markdown_table(main)}\n\n{_footer(provenance, table_path)}\n"
