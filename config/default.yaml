@@ -110,6 +110,7 @@ learnability:
   learning_starts: 5000
   demo_episodes: 0             # > 0: PPO starts cloned from the scripted gait (rl/demonstrations.py)
   demo_epochs: 50
+  residual_scale: 0.0          # > 0: a residual policy on the scripted gait (rl/residual.py)
 
 task_figures:
   image_sizes: [224, 96]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
@@ -15,6 +16,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 from vtao_lib.config import Config, LearnabilityConfig
 from vtao_lib.rl.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
+from vtao_lib.rl.residual import GaitResidual
 from vtao_lib.sim.env import BimanualBottleCapEnv
 
 PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
@@ -37,15 +39,24 @@ def with_substeps_scaled(cfg: Config, factor: int) -> Config:
     return dataclasses.replace(cfg, env=dataclasses.replace(env, physics=phys, mujoco=mj))
 
 
+def learner_env(cfg: Config, stage: int, bottles="seen", training_signal: bool = False, **kwargs) -> gym.Env:
+    """One env as the learner sees it: its observation keys, and the gait under a residual policy when
+    ``learnability.residual_scale`` > 0 (``rl/residual.py``)."""
+    env = BimanualBottleCapEnv(
+        stage=stage,
+        bottles=bottles,
+        obs_keys=observation_keys(cfg),
+        config=cfg,
+        training_signal=training_signal,
+        **kwargs,
+    )
+    scale = cfg.learnability.residual_scale
+    return GaitResidual(env, cfg.env, scale) if scale > 0 else env
+
+
 def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: bool):
     def make():
-        env = BimanualBottleCapEnv(
-            stage=stage,
-            bottles=bottles,
-            obs_keys=observation_keys(cfg),
-            config=cfg,
-            training_signal=training_signal,
-        )
+        env = learner_env(cfg, stage, bottles, training_signal)
         env.reset(seed=seed)
         return env
 
@@ -127,7 +138,7 @@ def run_episodes(
     resets: list[tuple[int, dict | None]],
 ) -> list[dict]:
     """One deterministic episode per (reset seed, reset options) in one env; their summaries."""
-    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=observation_keys(cfg), config=cfg)
+    env = learner_env(cfg, stage, bottles)
     summaries = []
     try:
         for seed, options in resets:
@@ -162,14 +173,12 @@ def rollout_frames(
     model: BaseAlgorithm, norm: VecNormalize, cfg: Config, stage: int, n_frames: int, seed: int
 ):
     """One deterministic episode on a seen bottle; ``n_frames`` evenly spaced ego frames and captions."""
-    env = BimanualBottleCapEnv(
-        stage=stage, obs_keys=observation_keys(cfg), image_size=96, render_mode="rgb_array", config=cfg
-    )
+    env = learner_env(cfg, stage, image_size=96, render_mode="rgb_array")
     frames, captions = [], []
-    keep = set(np.linspace(0, env.episode_length - 1, n_frames).round().astype(int).tolist())
+    keep = set(np.linspace(0, env.unwrapped.episode_length - 1, n_frames).round().astype(int).tolist())
     try:
         obs, _ = env.reset(seed=seed)
-        for t in range(env.episode_length):
+        for t in range(env.unwrapped.episode_length):
             obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
             if t in keep or terminated or truncated:
                 frames.append(env.render())

@@ -1,0 +1,52 @@
+"""A residual policy on the scripted twist gait (residual policy learning: Silver et al. 2018, Johannink et
+al. 2019): the env executes the gait's action of the current step plus ``residual_scale`` times the
+policy's action, clipped to the action box, and the policy observes the gait's phase.
+
+With a zero residual the policy is the gait, which turns the cap honestly in about half of the training
+episodes on MuJoCo; the learner refines it (for the bottle at hand, the left grasp, the press) instead of
+discovering a twist from scratch. A documented deviation of the learnability study: the paper's policies
+are learned from scratch (README "Learnability study").
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from vtao_lib.config import EnvConfig
+from vtao_lib.sim.scripted import GAITS, backend_gait, gait_period
+
+PHASE_KEY = "gait_phase"  # [3]: sin and cos of the gait cycle's phase, the share of the episode elapsed
+
+
+class GaitResidual(gym.Wrapper):
+    """Adds the gait to the policy's scaled action and its phase (``PHASE_KEY``) to the observation."""
+
+    def __init__(self, env: gym.Env, env_cfg: EnvConfig, scale: float):
+        super().__init__(env)
+        self.length = env.unwrapped.episode_length
+        self.gait = backend_gait(env_cfg, self.length)  # [T, 46]
+        self.period = gait_period(env_cfg.physics.control_hz, GAITS[env_cfg.backend].period_s)
+        self.scale = scale
+        self.observation_space = spaces.Dict(
+            {**env.observation_space.spaces, PHASE_KEY: spaces.Box(-1.0, 1.0, (3,), np.float32)}
+        )
+        self.t = 0
+
+    def _with_phase(self, obs: dict) -> dict:
+        angle = 2 * np.pi * (self.t % self.period) / self.period
+        phase = [np.sin(angle), np.cos(angle), min(self.t / self.length, 1.0)]
+        return {**obs, PHASE_KEY: np.asarray(phase, dtype=np.float32)}
+
+    def reset(self, **kwargs):
+        self.t = 0
+        obs, info = self.env.reset(**kwargs)
+        return self._with_phase(obs), info
+
+    def step(self, action):
+        gait = self.gait[min(self.t, self.length - 1)]
+        applied = np.clip(gait + self.scale * np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        obs, reward, terminated, truncated, info = self.env.step(applied)
+        self.t += 1
+        return self._with_phase(obs), reward, terminated, truncated, info
