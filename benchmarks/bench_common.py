@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from vtao_lib.atomic import write_atomic
@@ -27,3 +30,18 @@ def emit_json(result: dict, out: str | Path | None) -> None:
     if out is not None:
         write_text(out, text)
     sys.stdout.write(text)
+
+
+@contextmanager
+def stdout_for_json_only() -> Iterator[None]:
+    """Send file descriptor 1 to stderr for the block: PyBullet's C code prints there, and stdout must
+    carry the JSON alone."""
+    json_fd = os.dup(1)
+    sys.stdout.flush()
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(json_fd, 1)
+        os.close(json_fd)

@@ -42,7 +42,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_common import check_target, emit_json
+from bench_common import check_target, emit_json, stdout_for_json_only
 
 REPEATS = 3
 RGB_SIZES = (64, 96, 224)
@@ -309,16 +309,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.steps < 1:
         parser.error(f"--steps: expected a positive number, got {args.steps}")
-    # PyBullet's C code prints to file descriptor 1: keep stdout for the JSON alone.
-    json_fd = os.dup(1)
-    sys.stdout.flush()
-    os.dup2(2, 1)
-    try:
+    with stdout_for_json_only():
         result = run(args.config, args.steps)
-    finally:
-        sys.stdout.flush()
-        os.dup2(json_fd, 1)
-        os.close(json_fd)
     emit_json(result, args.out)
     return 0
 

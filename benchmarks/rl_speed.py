@@ -33,7 +33,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import torch  # noqa: E402
-from bench_common import check_target, emit_json  # noqa: E402
+from bench_common import check_target, emit_json, stdout_for_json_only  # noqa: E402
 from env_speed import machine_info  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
@@ -162,16 +162,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.iterations < 1:
         parser.error(f"--iterations: expected a positive number, got {args.iterations}")
-    # PyBullet's C code prints to file descriptor 1: keep stdout for the JSON alone.
-    json_fd = os.dup(1)
-    sys.stdout.flush()
-    os.dup2(2, 1)
-    try:
+    with stdout_for_json_only():
         result = run(args.config, args.iterations)
-    finally:
-        sys.stdout.flush()
-        os.dup2(json_fd, 1)
-        os.close(json_fd)
     emit_json(result, args.out)
     return 0
 

@@ -16,6 +16,7 @@ from gymnasium.utils.env_checker import check_env
 
 import vtao_lib
 from vtao_lib.config import load_config
+from vtao_lib.sim.camera import EYE
 from vtao_lib.sim.env import BimanualBottleCapEnv
 
 STATE_KEYS = ("tactile", "joint_pos", "joint_vel", "object_state")
@@ -25,7 +26,6 @@ IMAGE = 32
 FF_DISTAL, MF_DISTAL = 10, 13
 # Right-hand action components, in ACTUATED_JOINT_NAMES order (WRJ1, WRJ0, FFJ3, FFJ2, FFJ1, MFJ3, ...).
 FF_FLEX, MF_FLEX = [3], [6]  # FFJ2, MFJ2 (MCP flexion) in the action
-EYE = np.array([-0.30, -0.12, 0.40])  # the head camera's position (camera.py), m
 
 
 def _make(**kw) -> BimanualBottleCapEnv:
@@ -153,7 +153,7 @@ def test_object_state_at_reset(state_env):
     bottle = state_env.scene.bottle
     # The bottle frame sits at the world origin: its distance from the camera is |EYE|, and it is in front.
     position = obs["object_state"][:3]
-    assert np.linalg.norm(position) == pytest.approx(math.sqrt(0.30**2 + 0.10**2 + 0.45**2), abs=1e-5)
+    assert np.linalg.norm(position) == pytest.approx(np.linalg.norm(EYE), abs=1e-5)
     assert position[2] > 0
     # Width, height (cap included), depth of a bottle of revolution.
     size = [2 * bottle.body_radius, bottle.body_height + bottle.cap_height, 2 * bottle.body_radius]

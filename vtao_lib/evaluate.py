@@ -33,16 +33,14 @@ from vtao_lib.atomic import write_atomic
 from vtao_lib.config import Config, load_config
 from vtao_lib.experiments import get_variant
 from vtao_lib.provenance import git_commit
+from vtao_lib.report import EPISODE_COLUMNS
 from vtao_lib.rl.curriculum import load_policy, open_encoder
 from vtao_lib.rl.encoder_features import encoder_observation
 from vtao_lib.rl.policies import policy_spec
 from vtao_lib.rl.privileged import with_substeps_scaled
 from vtao_lib.sim.env import BimanualBottleCapEnv
 
-COLUMNS = (
-    "method", "seed", "bottle", "split", "episode", "substeps_factor", "cap_angle", "explained_fraction",
-    "max_penetration", "max_contact_force", "success", "honest_success",
-)  # fmt: skip
+COLUMNS = EPISODE_COLUMNS  # the contract of vtao_lib.report
 EVAL_SEED_BASE = 1_000_000
 
 
