@@ -216,6 +216,8 @@ class ArmRun:
         model = make_learner(self.norm, lc, self.seed)
         if lc.demo_episodes:
             self.clone_gait(model)
+        elif lc.residual_scale > 0:  # the untrained residual is (nearly) zero: the gait's own row
+            self.evaluate_and_checkpoint(model, 0)
         return model
 
     def clone_gait(self, model) -> None:
