@@ -32,14 +32,21 @@ def arm_settings(arm: str) -> dict:
     signal = cfg.env.training_signal
     parts = [
         name
-        for name, on in (("terminate", signal.terminate_on_break), ("explained", signal.pay_explained_only))
+        for name, on in (
+            ("terminate", signal.terminate_on_break),
+            ("explained", signal.pay_explained_only),
+            ("guard", signal.guard_weight > 0),
+        )
         if on
     ]
+    lc = cfg.learnability
+    prior = "residual on gait" if lc.residual_scale > 0 else "cloned gait" if lc.demo_episodes else "none"
     return {
         "backend": cfg.env.backend,
-        "algorithm": cfg.learnability.algorithm,
-        "critic": "asymmetric" if cfg.learnability.asymmetric_critic else "same inputs",
+        "algorithm": lc.algorithm,
+        "critic": "asymmetric" if lc.asymmetric_critic else "same inputs",
         "training_signal": "+".join(parts) or "paper",
+        "prior": prior,
     }
 
 
@@ -81,10 +88,10 @@ def collect(runs: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
 def markdown(table: pd.DataFrame) -> str:
     """The table of arms (means over seeds) and what each reached."""
     lines = [
-        "| arm | backend | learner | training signal | critic | seeds | env steps | train min | steps/s "
-        "| honest (final / best) | raw | cap angle (rad) | explained | pen. (mm) | force (N) "
+        "| arm | backend | learner | training signal | critic | prior | seeds | env steps | train min "
+        "| steps/s | honest (final / best) | raw | cap angle (rad) | explained | pen. (mm) | force (N) "
         "| left links on body | first honest success |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for arm, group in table.groupby("arm", sort=False):
         first = group.iloc[0]
@@ -97,6 +104,7 @@ def markdown(table: pd.DataFrame) -> str:
         speed = group["steps_per_s"].dropna()
         lines.append(
             f"| {arm} | {first.backend} | {first.algorithm} | {first.training_signal} | {first.critic} "
+            f"| {first.prior} "
             f"| {len(group)} "
             f"| {group.timesteps.mean():,.0f} | {group.train_minutes.mean():.0f} "
             f"| {f'{speed.mean():.0f}' if len(speed) else '-'} "
@@ -109,7 +117,8 @@ def markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(evals: pd.DataFrame, path: Path) -> Path:
+def plot(evals: pd.DataFrame, path: Path, gait: dict | None = None) -> Path:
+    """The curves; ``gait`` (``benchmarks/gait_protocol.py``'s JSON) adds the scripted gait's line."""
     fig = new_figure(FIGURE_PX)
     axes = fig.subplots(2, 2).ravel()
     panels = (
@@ -132,6 +141,9 @@ def plot(evals: pd.DataFrame, path: Path) -> Path:
     axes[2].axhline(4.0, color="k", ls=":", lw=0.8)
     axes[3].axhline(0.8, color="k", ls=":", lw=0.8)
     axes[3].set_ylim(-0.2, 1.5)  # the share of a small net rotation can leave [0, 1]
+    if gait is not None:
+        for ax, key in ((axes[0], "honest_success"), (axes[1], "honest_success"), (axes[2], "cap_angle")):
+            ax.axhline(gait[key], color="tab:gray", ls="-.", lw=1.0, label="scripted gait alone")
     for ax in axes[[0, 2, 3]]:
         ax.xaxis.set_major_formatter(lambda value, _: f"{value / 1000:.0f}k")
     axes[0].legend(fontsize=7)
@@ -152,7 +164,9 @@ def main() -> None:
     out = Path(args.out)
     write_text(out / "learnability_study.csv", table.to_csv(index=False))
     write_text(out / "learnability_study.md", markdown(table))
-    plot(evals, out / "learnability_study.png")
+    gait_path = out / "gait_protocol_mujoco.json"
+    gait = json.loads(gait_path.read_text()) if gait_path.exists() else None
+    plot(evals, out / "learnability_study.png", gait)
     print(markdown(table))
 
 
