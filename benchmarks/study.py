@@ -10,7 +10,9 @@ same arm and seed resumes from it. Curves land as they happen under ``--out``/<a
 - ``curve.csv``: moving averages of the last 10 training episodes every 2,048 steps;
 - ``evals.csv``: one row per evaluation (steps, minutes, honest and raw success, cap angle, honesty);
 - ``summary.json``: the ladder (steps and minutes to the first honest success, to 30 %, to 60 %);
-- ``stage2_under_stage1.json``: the final policy with the bottle free: upright share, left links on it.
+- ``stage2_under_stage1.json``: the final policy with the bottle free: upright share, left links on it;
+- ``robustness_x<N>.json`` (``--substeps-factor N``): the final policy at N x the physics substeps, and the
+  share of its honest successes it keeps, episode by episode.
 
     python benchmarks/study.py --arm honest_sac --seed 0 --minutes 40
 
@@ -39,7 +41,13 @@ from vtao_lib.atomic import replacing, write_atomic
 from vtao_lib.config import load_config, to_dict
 from vtao_lib.rl.demonstrations import clone_into_ppo, record_gait
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
-from vtao_lib.rl.privileged import evaluate_protocol, make_learner, make_vec_env, observation_keys
+from vtao_lib.rl.privileged import (
+    evaluate_protocol,
+    make_learner,
+    make_vec_env,
+    observation_keys,
+    with_substeps_scaled,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG_EVERY = 2048  # env steps between curve rows
@@ -285,6 +293,29 @@ class ArmRun:
         self.write_summary()
         return result
 
+    def robustness_check(self, model, factor: int) -> dict:
+        """The final policy under the study's protocol with the physics substeps multiplied by ``factor``,
+        episode by episode against the normal physics: which share of its honest successes it keeps.
+        Written to ``robustness_x<factor>.json``."""
+        seen = list(self.cfg.bottles.seen)
+        self.norm.training = False
+        normal = evaluate_protocol(model, self.norm, self.cfg, self.stage, seen, self.episodes_per_bottle)
+        finer_cfg = with_substeps_scaled(self.cfg, factor)
+        finer = evaluate_protocol(model, self.norm, finer_cfg, self.stage, seen, self.episodes_per_bottle)
+        honest = [a["honest_success"] for a in normal]
+        kept = [a["honest_success"] and b["honest_success"] for a, b in zip(normal, finer, strict=True)]
+        result = {
+            "timesteps": int(model.num_timesteps),
+            "substeps_factor": factor,
+            "episodes": len(normal),
+            "honest_success": float(np.mean(honest)),
+            f"honest_success_x{factor}": float(np.mean([b["honest_success"] for b in finer])),
+            "kept_share": float(sum(kept) / sum(honest)) if sum(honest) else None,
+            f"cap_angle_x{factor}": float(np.mean([b["cap_angle"] for b in finer])),
+        }
+        _write_text(self.dir / f"robustness_x{factor}.json", json.dumps(result, indent=2))
+        return result
+
     def write_summary(self) -> None:
         evals = pd.read_csv(self.dir / "evals.csv")
         last = evals.iloc[-1].to_dict()
@@ -332,6 +363,9 @@ def main() -> None:
     parser.add_argument("--episodes-per-bottle", type=int, default=2)
     parser.add_argument("--out", default=str(ROOT / "results/benchmarks/learnability"))
     parser.add_argument("--artifacts", default=str(ROOT / "artifacts/study"))
+    parser.add_argument(
+        "--substeps-factor", type=int, default=0, help="> 1: also evaluate the final policy at N x substeps"
+    )
     args = parser.parse_args()
     config = Path(args.config) if args.config else ROOT / "config" / "study" / f"{args.arm}.yaml"
     run = ArmRun(
@@ -347,6 +381,8 @@ def main() -> None:
         not stage2.exists() or json.loads(stage2.read_text())["timesteps"] != model.num_timesteps
     ):
         run.stage2_check(model)
+    if args.substeps_factor > 1:
+        print(json.dumps(run.robustness_check(model, args.substeps_factor)), file=sys.stderr, flush=True)
     print((run.dir / "summary.json").read_text())
 
 
