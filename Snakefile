@@ -102,6 +102,10 @@ onstart:
     write_resolved_config()
 
 
+# Each job's one-line summary on the console once it succeeds: the last line of its log.
+DONE = " && printf '%s\\n' \"[{rule}] $(tail -c 600 {log:q} | tr '\\r' '\\n' | grep . | tail -n 1)\""
+
+
 def fingerprint(*sections):
     """A short hash of the named config sections ("dataset.capture", "seed", ...). Rules take the resolved
     config as a param, not an input, with the fingerprint of what they read beside it: Snakemake reruns a
@@ -156,7 +160,7 @@ rule task:
         runtime=20,
     shell:
         "{params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p image_size {params.image_size}"
-        " -p figures_dir {params.figures_dir} > {log} 2>&1"
+        " -p figures_dir {params.figures_dir} > {log} 2>&1" + DONE
 
 
 rule capture:
@@ -178,7 +182,7 @@ rule capture:
         runtime=120,
     shell:
         "{params.python} -m vtao_lib.data.pipeline capture --config {params.config} --shard {wildcards.shard}"
-        " --raw-root {params.raw_root} --manifest {output.manifest} > {log} 2>&1"
+        " --raw-root {params.raw_root} --manifest {output.manifest} > {log} 2>&1" + DONE
 
 
 rule process:
@@ -201,7 +205,7 @@ rule process:
         runtime=120,
     shell:
         "{params.python} -m vtao_lib.data.pipeline process --config {params.config}"
-        " --manifest {input.manifest} --out {output.shard} > {log} 2>&1"
+        " --manifest {input.manifest} --out {output.shard} > {log} 2>&1" + DONE
 
 
 rule dataset:
@@ -224,7 +228,7 @@ rule dataset:
         runtime=30,
     shell:
         "{params.python} -m vtao_lib.data.pipeline merge --config {params.config} --out {output}"
-        " {input.shards} > {log} 2>&1"
+        " {input.shards} > {log} 2>&1" + DONE
 
 
 rule dataset_report:
@@ -253,7 +257,7 @@ rule dataset_report:
     shell:
         "{params.papermill} {input.nb} {output.nb} -p config_path {params.config}"
         " -p dataset_path {input.dataset} -p raw_root {params.raw_root} -p figures_dir {params.figures_dir}"
-        " > {log} 2>&1"
+        " > {log} 2>&1" + DONE
 
 
 rule pretrain:
@@ -280,7 +284,7 @@ rule pretrain:
         runtime=240,
     shell:
         "{params.python} -m vtao_lib.pretrain --config {params.config} --variant {wildcards.variant}"
-        " --dataset {input.dataset} --out {params.out} > {log} 2>&1"
+        " --dataset {input.dataset} --out {params.out} > {log} 2>&1" + DONE
 
 
 for _variant in PRETRAINED:
@@ -313,7 +317,7 @@ for _variant in PRETRAINED:
         shell:
             "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
             " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
-            " -p figures_dir {params.figures_dir} > {log} 2>&1"
+            " -p figures_dir {params.figures_dir} > {log} 2>&1" + DONE
 
 
 rule rl_stage1:
@@ -341,7 +345,7 @@ rule rl_stage1:
         runtime=240,
     shell:
         "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
-        " --seed {wildcards.seed} --stage 1 --out {params.out:q} {params.encoder} > {log:q} 2>&1"
+        " --seed {wildcards.seed} --stage 1 --out {params.out:q} {params.encoder} > {log:q} 2>&1" + DONE
 
 
 rule rl_stage2:
@@ -371,7 +375,7 @@ rule rl_stage2:
     shell:
         "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
         " --seed {wildcards.seed} --stage 2 --out {params.out:q} --init {input.init:q} {params.encoder}"
-        " > {log:q} 2>&1"
+        " > {log:q} 2>&1" + DONE
 
 
 rule rl_report:
@@ -404,7 +408,7 @@ rule rl_report:
     shell:
         "{params.papermill} {input.nb} {output.nb:q} -p variant {wildcards.method:q} -p seed {wildcards.seed}"
         " -p config_path {params.config} -p run_dir {params.run_dir:q} -p encoder_path '{params.encoder}'"
-        " -p figures_dir {params.figures_dir} > {log:q} 2>&1"
+        " -p figures_dir {params.figures_dir} > {log:q} 2>&1" + DONE
 
 
 rule evaluate:
@@ -433,7 +437,7 @@ rule evaluate:
         runtime=120,
     shell:
         "{params.python} -m vtao_lib.evaluate --config {params.config} --variant {wildcards.method:q}"
-        " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output.csv:q} > {log:q} 2>&1"
+        " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output.csv:q} > {log:q} 2>&1" + DONE
 
 
 rule report:
@@ -473,4 +477,4 @@ rule report:
         " -p rl_dir {params.rl_dir} -p figures_dir {params.figures_dir} -p tables_dir {params.tables}"
         " -y '{{methods: {params.methods}, aliases: {params.aliases}}}'"
         " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir {params.notebooks}"
-        " --output {params.html_name}) > {log} 2>&1"
+        " --output {params.html_name}) > {log} 2>&1" + DONE
