@@ -14,6 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pandas as pd
 from bench_common import write_text
@@ -127,12 +128,15 @@ def plot(evals: pd.DataFrame, path: Path, gait: dict | None = None) -> Path:
         ("timesteps", "cap_angle", "evaluation cap angle at episode end (rad)"),
         ("timesteps", "explained_fraction", "explained share of the rotation"),
     )
+    colours = matplotlib.colormaps["tab20"]
     for ax, (x, y, label) in zip(axes, panels, strict=True):
-        for arm, group in evals.groupby("arm", sort=True):
+        for k, (arm, group) in enumerate(evals.groupby("arm", sort=True)):
             stats = group.groupby("timesteps")  # seeds share evaluation steps
             xs = stats[x].mean().to_numpy()
-            ax.plot(xs, stats[y].mean().to_numpy(), label=arm)
-            ax.fill_between(xs, stats[y].min().to_numpy(), stats[y].max().to_numpy(), alpha=0.15)
+            style = {"color": colours(k % 20), "ls": ("-", "--")[k // 20 % 2]}
+            ax.plot(xs, stats[y].mean().to_numpy(), label=arm, **style)
+            band = (stats[y].min().to_numpy(), stats[y].max().to_numpy())
+            ax.fill_between(xs, *band, alpha=0.15, color=style["color"])
         ax.set_xlabel("env steps" if x == "timesteps" else "training minutes")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
