@@ -122,10 +122,10 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
     partial = _snakemake("--cores", "2", "--configfile", smoke, "--config", "variants=[Base]", cwd=tmp_path)
     assert partial.returncode == 0, partial.stderr[-3000:]
     rows = {
-        line.split("|")[1].strip(): line
+        cells[0]: cells
         for line in (tmp_path / "results/smoke/tables/main.md").read_text().splitlines()
-        if line.startswith("| ")
+        if line.startswith("| ") and (cells := [c.strip() for c in line.strip("|").split("|")])
     }
-    for method in ("VTAO", "Base"):
-        assert "not run" not in rows[method] and "1 seed, run " in rows[method], rows[method]
-    assert "not run" in rows["VTA"]
+    for method in ("VTAO", "Base"):  # Method, Honest seen, ..., Data
+        assert rows[method][1] != "not run" and rows[method][-1].startswith("1 seed, run "), rows[method]
+    assert rows["VTA"][1] == "not run"
