@@ -25,6 +25,10 @@ from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.scripted import backend_gait
 
 ROOT = Path(__file__).resolve().parents[1]
+SUMMARY_KEYS = (
+    "bottle", "cap_angle", "success", "honest_success", "explained_fraction", "max_penetration",
+    "max_contact_force",
+)  # fmt: skip
 
 
 def run(config: str, episodes_per_bottle: int) -> dict:
@@ -55,12 +59,6 @@ def run(config: str, episodes_per_bottle: int) -> dict:
         "bottles_honest": sorted({e["bottle"] for e in episodes if e["honest_success"]}),
         "per_episode": episodes,
     }
-
-
-SUMMARY_KEYS = (
-    "bottle", "cap_angle", "success", "honest_success", "explained_fraction", "max_penetration",
-    "max_contact_force",
-)  # fmt: skip
 
 
 def main() -> int:

@@ -11,8 +11,9 @@ same arm and seed resumes from it. Curves land as they happen under ``--out``/<a
 - ``evals.csv``: one row per evaluation (steps, minutes, honest and raw success, cap angle, honesty);
 - ``summary.json``: the ladder (steps and minutes to the first honest success, to 30 %, to 60 %);
 - ``stage2_under_stage1.json``: the final policy with the bottle free: upright share, left links on it;
+- ``last_eval_episodes.json``: the latest evaluation's episode summaries;
 - ``robustness_x<N>.json`` (``--substeps-factor N``): the final policy at N x the physics substeps, and the
-  share of its honest successes it keeps, episode by episode.
+  share of its honest successes it keeps, episode by episode against the final evaluation.
 
     python benchmarks/study.py --arm honest_sac --seed 0 --minutes 40
 
@@ -51,6 +52,7 @@ from vtao_lib.rl.privileged import (
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG_EVERY = 2048  # env steps between curve rows
+LAST_EVAL = "last_eval_episodes.json"  # the latest evaluation's episode summaries
 DEMO_SEED = 70_000  # reset seeds of the recorded gait episodes (neither training's nor evaluation's)
 LADDER = (("first", 1e-9), ("30%", 0.30), ("60%", 0.60))  # rung name, honest evaluation success reached
 EVAL_COLUMNS = (
@@ -262,6 +264,8 @@ class ArmRun:
         self.norm.training = True
         row = eval_row(summaries, timesteps, self.train_s / 60)
         append_csv_row(self.dir / "evals.csv", row, EVAL_COLUMNS)
+        last = {"timesteps": timesteps, "episodes": summaries}
+        _write_text(self.dir / LAST_EVAL, json.dumps(last, default=float))
         print(f"[eval] {self.arm}/{self.seed} {json.dumps(row, default=float)}", file=sys.stderr, flush=True)
         with replacing(self.ckpt / "model.zip") as tmp:
             model.save(str(tmp))
@@ -299,7 +303,10 @@ class ArmRun:
         Written to ``robustness_x<factor>.json``."""
         seen = list(self.cfg.bottles.seen)
         self.norm.training = False
-        normal = evaluate_protocol(model, self.norm, self.cfg, self.stage, seen, self.episodes_per_bottle)
+        last = json.loads((self.dir / LAST_EVAL).read_text())
+        if last["timesteps"] != model.num_timesteps:
+            raise SystemExit(f"{self.dir / LAST_EVAL} is not of the final policy; rerun the arm first")
+        normal = last["episodes"]  # the final evaluation, the same protocol at the normal physics
         finer_cfg = with_substeps_scaled(self.cfg, factor)
         finer = evaluate_protocol(model, self.norm, finer_cfg, self.stage, seen, self.episodes_per_bottle)
         honest = [a["honest_success"] for a in normal]

@@ -38,3 +38,22 @@ def synthetic_dataset(directory: Path, lengths: dict[int, int], size: int) -> Pa
         for i in range(2)
     ]
     return merge_shards(shards, directory / "vtao.h5", 0.5, 0, ATTRS)
+
+
+def write_cylinder_bottle(
+    folder: Path, body_radius: float, body_height: float, cap_radius: float, cap_height: float
+) -> tuple[Path, Path]:
+    """A user bottle as two STL cylinders in the bottle frame (body from z = 0, cap on top):
+    ``folder/body.stl`` and ``folder/cap.stl``."""
+    import trimesh
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for part, radius, height, bottom in (
+        ("body", body_radius, body_height, 0.0),
+        ("cap", cap_radius, cap_height, body_height),
+    ):
+        centre = trimesh.transformations.translation_matrix([0, 0, bottom + height / 2])
+        trimesh.creation.cylinder(radius, height, transform=centre).export(folder / f"{part}.stl")
+        paths.append(folder / f"{part}.stl")
+    return paths[0], paths[1]

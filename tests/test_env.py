@@ -517,21 +517,14 @@ def test_bottle_selection_respected():
 
 
 def test_user_bottles_join_the_env_after_the_procedural_set(tmp_path):
-    import trimesh
+    from synthetic_data import write_cylinder_bottle
 
     from vtao_lib.assets.bottles import load_bottle_from_files
 
-    body = trimesh.creation.cylinder(
-        0.033, 0.12, transform=trimesh.transformations.translation_matrix([0, 0, 0.06])
-    )
-    cap = trimesh.creation.cylinder(
-        0.016, 0.02, transform=trimesh.transformations.translation_matrix([0, 0, 0.13])
-    )
-    body.export(tmp_path / "body.stl")
-    cap.export(tmp_path / "cap.stl")
+    body, cap = write_cylinder_bottle(tmp_path, 0.033, 0.12, 0.016, 0.02)
     for selection, ids in (
         (tmp_path, [15]),
-        ([2, load_bottle_from_files(tmp_path / "body.stl", tmp_path / "cap.stl", "u")], [2, 15]),
+        ([2, load_bottle_from_files(body, cap, "u")], [2, 15]),
     ):
         env = _make(bottles=selection, obs_keys=("object_state",))
         try:

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pybullet as p
 import pytest
-import trimesh
+from synthetic_data import write_cylinder_bottle
 
 from vtao_lib.assets.bottles import load_bottle_from_files, make_bottle_set
 from vtao_lib.assets.hand_model import COUPLED_JOINTS, JOINT_NAMES
@@ -249,15 +249,7 @@ def test_random_actions_succeed_never_nor_penetrate(mj_env):
 
 
 def test_user_mesh_bottle_goes_through_the_mujoco_path(tmp_path):
-    body = trimesh.creation.cylinder(
-        0.03, 0.10, transform=trimesh.transformations.translation_matrix([0, 0, 0.05])
-    )
-    cap = trimesh.creation.cylinder(
-        0.015, 0.02, transform=trimesh.transformations.translation_matrix([0, 0, 0.11])
-    )
-    body.export(tmp_path / "body.stl")
-    cap.export(tmp_path / "cap.stl")
-    bottle = load_bottle_from_files(tmp_path / "body.stl", tmp_path / "cap.stl", name="user")
+    bottle = load_bottle_from_files(*write_cylinder_bottle(tmp_path, 0.03, 0.10, 0.015, 0.02), name="user")
     assert bottle.body_collision is None  # a user body collides as its convex hull
     scene = MujocoScene(_config().env, 2, [bottle])
     try:

@@ -338,19 +338,13 @@ def test_figures_and_rollout_strip(curriculum_run, encoder_path, tmp_path):
 
 
 def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(curriculum_run, encoder_path, tmp_path):
-    import trimesh
+    from synthetic_data import write_cylinder_bottle
 
     from vtao_lib.assets.bottles import load_bottle_folder
     from vtao_lib.evaluate import evaluate_policy
 
     for name, radius in (("mine", 0.03), ("yours", 0.027)):
-        folder = tmp_path / "bottles" / name
-        folder.mkdir(parents=True)
-        for part, r, h, z in (("body", radius, 0.11, 0.0), ("cap", 0.015, 0.02, 0.11)):
-            mesh = trimesh.creation.cylinder(
-                r, h, transform=trimesh.transformations.translation_matrix([0, 0, z + h / 2])
-            )
-            mesh.export(folder / f"{part}.stl")
+        write_cylinder_bottle(tmp_path / "bottles" / name, radius, 0.11, 0.015, 0.02)
     _, final = curriculum_run
     cfg = tiny_config()
     once = dataclasses.replace(cfg.evaluation, episodes_per_bottle=1, robustness_episodes_per_bottle=0)

@@ -170,13 +170,18 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
         assert all("explained" in line and "penetration" in line and "force" in line for line in lines)
         assert strip.stat().st_size > 1000
     # A second run with a larger budget resumes from the checkpoint (and its replay buffer), not from scratch.
-    second = _run(config, tmp_path, 200)
+    second = _run(config, tmp_path, 200, "--substeps-factor", "2")
     assert f"[resume] {config.stem}/0 at {summary['timesteps']} steps" in second.stderr
     if "sac" in base:
         assert "transitions in the replay buffer" in second.stderr
     resumed = pd.read_csv(run_dir / "evals.csv")
     assert resumed.timesteps.is_monotonic_increasing and resumed.timesteps.iloc[-1] >= 200
     assert list(resumed.timesteps[: len(evals)]) == list(evals.timesteps)
+    # The robustness check compares against the final evaluation, episode by episode.
+    robust = json.loads((run_dir / "robustness_x2.json").read_text())
+    assert robust["timesteps"] == resumed.timesteps.iloc[-1] and robust["episodes"] == 2
+    assert robust["honest_success"] == resumed.honest_success.iloc[-1]
+    assert robust["kept_share"] is None or 0.0 <= robust["kept_share"] <= 1.0
     # Stage 2 from the stage-1 weights: its own steps, stage-2 evaluations, the weights' hash recorded.
     stage2 = _run(config, tmp_path, 70, "--stage", "2")
     summary2 = json.loads(stage2.stdout)

@@ -79,13 +79,7 @@ def evaluate_policy(
     obs_keys, _, _ = policy_spec(name, cfg)
     ev = cfg.evaluation
     runs = [(1, ev.episodes_per_bottle), (ev.robustness_substeps_factor, ev.robustness_episodes_per_bottle)]
-    if user_bottles:
-        first = cfg.bottles.count  # the env numbers user bottles after the procedural set
-        splits = {"user": list(range(first, first + len(user_bottles)))}
-        selection = list(user_bottles)
-    else:
-        splits = {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
-        selection = [*cfg.bottles.seen, *cfg.bottles.unseen]
+    selection = list(user_bottles) if user_bottles else [*cfg.bottles.seen, *cfg.bottles.unseen]
     rows = []
     for factor, episodes in runs:
         if episodes == 0:
@@ -96,6 +90,12 @@ def evaluate_policy(
             bottles=selection,
             obs_keys=obs_keys,
             config=env_cfg,
+        )
+        # The env numbers user bottles after the procedural set: their split is the ids it gives them.
+        splits = (
+            {"user": env.bottle_ids}
+            if user_bottles
+            else {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
         )
         try:
             for split, bottles in splits.items():
