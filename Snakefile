@@ -47,18 +47,7 @@ PRETRAINED = list(dict.fromkeys(pretrain_source(v) for v in CFG.variants if get_
 
 def pretrain_figures(name):
     """The inspection figures of one pre-trained variant (only the modalities it reconstructs)."""
-    v = get_variant(name)
-    kinds = ["losses"] + [
-        kind
-        for kind, used in (
-            ("image", v.vision),
-            ("tactile", bool(v.tactile_hands)),
-            ("actions", bool(v.action_hands)),
-            ("object", v.object),
-        )
-        if used
-    ]
-    return [f"{RESULTS}/figures/pretrain_{name}_{kind}.png" for kind in kinds]
+    return [f"{RESULTS}/figures/pretrain_{name}_{kind}.png" for kind in get_variant(name).figure_kinds]
 
 
 # RL runs: one per distinct method (v1 and v3 are VTA and VT, trained once) and seed.

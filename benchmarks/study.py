@@ -40,6 +40,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.atomic import replacing, write_atomic
 from vtao_lib.config import load_config, to_dict
+from vtao_lib.rl.critic_warmup import CriticWarmup
 from vtao_lib.rl.demonstrations import clone_into_ppo, record_gait
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
 from vtao_lib.rl.privileged import (
@@ -380,7 +381,9 @@ def main() -> None:
     )
     model = run.build()
     if run.train_s < 60 * args.minutes and model.num_timesteps < args.steps:
-        callback = StudyCallback(run, 60 * args.minutes, args.steps)
+        callback = [StudyCallback(run, 60 * args.minutes, args.steps)]
+        if run.cfg.learnability.critic_warmup_steps:
+            callback.append(CriticWarmup(run.cfg.learnability.critic_warmup_steps))
         model.learn(10**9, callback=callback, reset_num_timesteps=False, progress_bar=False)
         run.evaluate_and_checkpoint(model, model.num_timesteps)
     stage2 = run.dir / "stage2_under_stage1.json"

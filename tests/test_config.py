@@ -157,6 +157,18 @@ def test_physics_hz_must_be_a_multiple_of_control_hz(default_data):
     assert config_from_dict(data).env.physics.physics_hz == 480  # 16 * 30
 
 
+@pytest.mark.parametrize(
+    "key, value", [("critic_warmup_steps", 1024), ("target_kl", 0.01), ("demo_episodes", 4)]
+)
+def test_ppo_settings_refused_for_sac(default_data, key, value):
+    data = _with(default_data, f"learnability.{key}", value)
+    data["learnability"]["algorithm"] = "sac"
+    with pytest.raises(ConfigError, match=rf"learnability\.{key}.*PPO.*'sac'"):
+        config_from_dict(data)
+    data["learnability"]["algorithm"] = "ppo"
+    assert getattr(config_from_dict(data).learnability, key) == value
+
+
 def test_seen_and_unseen_must_not_overlap(default_data):
     data = _with(default_data, "bottles.unseen", [9, 10, 11, 12, 13])
     with pytest.raises(ConfigError, match=r"bottles\.unseen"):

@@ -15,6 +15,7 @@ from synthetic_data import synthetic_dataset
 
 from vtao_lib import pretrain_figures as pf
 from vtao_lib.config import load_config
+from vtao_lib.experiments import get_variant
 from vtao_lib.models import build_model
 from vtao_lib.pretrain import (
     CHECKPOINT,
@@ -129,7 +130,9 @@ def test_datasets_and_variants_that_cannot_be_pretrained_are_refused(dataset, tm
 
 def test_pretrain_figures_of_each_modality(dataset, straight, tmp_path):
     model = load_encoder(straight).model
-    assert pf.figure_kinds(model) == ("losses", "image", "tactile", "actions", "object")
+    assert model.variant.figure_kinds == ("losses", "image", "tactile", "actions", "object")
+    assert get_variant("VT").figure_kinds == ("losses", "image", "tactile")
+    assert get_variant("Base").figure_kinds == ()
     rec = pf.reconstruct(model, pf.validation_batch(model, dataset, count=2))
     paths = [
         pf.loss_curves(straight / LOSSES, tmp_path / "losses.png"),

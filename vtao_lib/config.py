@@ -198,6 +198,8 @@ class LearnabilityConfig:
     demo_episodes: int = _f(lo=0, doc="PPO cloned from this many gait episodes' honest successes; 0: off")
     demo_epochs: int = _f(lo=1, doc="behaviour-cloning epochs over the demonstrations")
     residual_scale: float = _f(lo=0.0, hi=2.0, doc="> 0: a residual policy on the gait, actions scaled so")
+    critic_warmup_steps: int = _f(lo=0, doc="PPO: env steps whose updates train the critic only")
+    target_kl: float = _f(lo=0.0, doc="PPO: an update stops its epochs beyond this KL; 0: no limit")
 
 
 @dataclass(frozen=True)
@@ -508,6 +510,12 @@ def _check_consistency(cfg: Config) -> None:
         raise ConfigError(f"config key 'variants': {unknown[0]!r} is not one of {list(VARIANTS)}")
     if not cfg.seeds or any(isinstance(x, bool) or not isinstance(x, int) or x < 0 for x in cfg.seeds):
         raise ConfigError(f"config key 'seeds': expected a non-empty list of integers >= 0, got {cfg.seeds}")
+    lc = cfg.learnability
+    for key in ("critic_warmup_steps", "target_kl", "demo_episodes"):
+        if lc.algorithm != "ppo" and getattr(lc, key):
+            raise ConfigError(
+                f"config key 'learnability.{key}': a PPO setting, got algorithm {lc.algorithm!r}"
+            )
     cap, proc = cfg.dataset.capture, cfg.dataset.processing
     if cap.min_duration > cap.max_duration:
         raise ConfigError(

@@ -36,6 +36,9 @@ PRETRAINING_FIELDS = ("vision", "tactile_hands", "action_hands", "horizon", "act
 """The fields that define a pre-training run: variants equal on them share one encoder."""
 
 
+FIGURE_KIND_OF_MODALITY = {"img": "image", "tac": "tactile", "act": "actions", "obj": "object"}
+
+
 @dataclass(frozen=True)
 class Variant:
     """One method of Table 1 / Fig. 4 or Table 2."""
@@ -75,6 +78,13 @@ class Variant:
         present = {"img": self.vision, "tac": bool(self.tactile_hands), "act": bool(self.action_hands)}
         present["obj"] = self.object
         return tuple(m for m, used in present.items() if used)
+
+    @property
+    def figure_kinds(self) -> tuple[str, ...]:
+        """The pre-training notebook's figures of this variant: "losses" and one per modality it has."""
+        if not self.pretrained:
+            return ()
+        return ("losses", *(FIGURE_KIND_OF_MODALITY[m] for m in self.modalities))
 
     @property
     def pretraining(self) -> tuple:

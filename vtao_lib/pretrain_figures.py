@@ -7,7 +7,7 @@
   every validation frame, in physical units, against predicting the training mean.
 
 Every figure has a fixed pixel size and is saved by :func:`vtao_lib.figures.save_png`. A figure exists
-only for the modalities the variant has (:func:`figure_kinds`).
+only for the modalities the variant has (``Variant.figure_kinds``).
 """
 
 from __future__ import annotations
@@ -40,15 +40,9 @@ TERM_TITLES = {
     "total": "total (weighted)", "img": "image V", "tac": "tactile T", "act": "actions A..A+p",
     "obj": "object O",
 }  # fmt: skip
-KIND_OF_MODALITY = {"img": "image", "tac": "tactile", "act": "actions", "obj": "object"}
 MASKED_GREY = 0.5  # the value masked image patches are shown with
 PIXEL_EPS = 1e-6  # = the eps of normalised_patches
 OBJECT_PREDICTORS = ("training mean", "model, masked input", "model, full input")
-
-
-def figure_kinds(model: VTAOModel) -> tuple[str, ...]:
-    """The notebook's figures that apply to the model's variant: "losses" and one per modality."""
-    return ("losses", *(KIND_OF_MODALITY[m] for m in model.modalities))
 
 
 # ----- losses -------------------------------------------------------------------------------------------

@@ -104,6 +104,7 @@ def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorit
         n_epochs=lc.n_epochs,
         gae_lambda=lc.gae_lambda,
         clip_range=lc.clip_range,
+        target_kl=lc.target_kl or None,
         policy_kwargs=kwargs,
         **common,
     )
