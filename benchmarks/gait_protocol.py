@@ -2,7 +2,7 @@
 study (a residual policy with a zero residual is this gait).
 
 The 10 seen bottles, ``--episodes-per-bottle`` episodes each, at the study's reset seeds
-(``rl/privileged.EVAL_SEED``), stage 1, the honesty gate unchanged. Prints one JSON object (and writes it
+(``study/learners.EVAL_SEED``), stage 1, the honesty gate unchanged. Prints one JSON object (and writes it
 with ``--out``): per-episode summaries, honest and raw success, mean cap angle, per bottle.
 
     python benchmarks/gait_protocol.py --config config/study/baseline_mujoco.yaml --out FILE.json
@@ -20,9 +20,9 @@ import numpy as np
 from bench_common import emit_json, stdout_for_json_only  # noqa: E402
 
 from vtao_lib.config import load_config
-from vtao_lib.rl.privileged import EVAL_SEED
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.scripted import backend_gait
+from vtao_lib.study.learners import EVAL_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY_KEYS = (

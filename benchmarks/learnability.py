@@ -24,15 +24,15 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
 
-from vtao_lib.config import load_config, to_dict
-from vtao_lib.rl.curves import frame_strip, plot_training_curves
+from vtao_lib.config import load_config, to_dict, with_substeps_scaled
+from vtao_lib.figures.rl import rollout_strip
+from vtao_lib.figures.study import plot_training_curves
 from vtao_lib.rl.episode_stats import EpisodeStatsCallback, append_csv_row, window_means
-from vtao_lib.rl.privileged import (
+from vtao_lib.study.learners import (
     evaluate,
     make_learner,
     make_vec_env,
     rollout_frames,
-    with_substeps_scaled,
 )
 
 TARGETS = {
@@ -133,6 +133,7 @@ def make_figures(cfg, out: Path, figures: Path, evals: list, stage1: tuple, stag
     """Training curves and a frame strip of each stage's final policy; returns the paths."""
     honesty = cfg.env.honesty
     limits = {
+        "success_angle": honesty.success_angle,
         "min_explained_fraction": honesty.min_explained_fraction,
         "max_penetration": honesty.max_penetration,
         "max_contact_force": honesty.max_contact_force,
@@ -140,10 +141,8 @@ def make_figures(cfg, out: Path, figures: Path, evals: list, stage1: tuple, stag
     curve = pd.read_csv(out / "curve.csv")
     paths = [plot_training_curves(curve, evals, limits, figures / f"learnability_{cfg.name}.png")]
     for stage, (model, norm) in enumerate((stage1, stage2), start=1):
-        frames, captions = rollout_frames(model, norm, cfg, stage, 8, 30_000)
-        paths.append(
-            frame_strip(frames, captions, figures / f"learnability_{cfg.name}_stage{stage}_frames.png")
-        )
+        frames = rollout_frames(model, norm, cfg, stage, 8, 30_000)
+        paths.append(rollout_strip(frames, figures / f"learnability_{cfg.name}_stage{stage}_frames.png"))
     return [str(path) for path in paths]
 
 

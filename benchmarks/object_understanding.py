@@ -28,8 +28,8 @@ from bench_common import check_target, emit_json  # noqa: E402
 
 from vtao_lib.config import load_config
 from vtao_lib.experiments import get_variant
-from vtao_lib.pretrain import load_model
-from vtao_lib.pretrain_figures import object_error_table, object_errors
+from vtao_lib.figures.pretrain import object_error_table, object_errors
+from vtao_lib.models.encoder import load_model
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPONENTS = (

@@ -39,7 +39,7 @@ from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
 from vtao_lib.config import Config, load_config  # noqa: E402
 from vtao_lib.models import build_model  # noqa: E402
-from vtao_lib.pretrain import FrozenEncoder  # noqa: E402
+from vtao_lib.models.encoder import FrozenEncoder  # noqa: E402
 from vtao_lib.rl.curriculum import make_policy_env, new_ppo  # noqa: E402
 
 REPEATS = 3

@@ -39,16 +39,15 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.atomic import replacing, write_atomic
-from vtao_lib.config import load_config, to_dict
-from vtao_lib.rl.critic_warmup import CriticWarmup
-from vtao_lib.rl.demonstrations import clone_into_ppo, record_gait
+from vtao_lib.config import load_config, to_dict, with_substeps_scaled
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
-from vtao_lib.rl.privileged import (
+from vtao_lib.study.critic_warmup import CriticWarmup
+from vtao_lib.study.demonstrations import clone_into_ppo, record_gait
+from vtao_lib.study.learners import (
     evaluate_protocol,
     make_learner,
     make_vec_env,
     observation_keys,
-    with_substeps_scaled,
 )
 
 ROOT = Path(__file__).resolve().parents[1]

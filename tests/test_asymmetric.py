@@ -7,7 +7,7 @@ from gymnasium import spaces
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.env_util import DummyVecEnv
 
-from vtao_lib.rl.asymmetric import AsymmetricActorCriticPolicy, AsymmetricSACPolicy, SubsetExtractor
+from vtao_lib.study.asymmetric import AsymmetricActorCriticPolicy, AsymmetricSACPolicy, SubsetExtractor
 
 
 class _DictEnv:

@@ -13,20 +13,12 @@ import pytest
 import torch
 from synthetic_data import synthetic_dataset
 
-from vtao_lib import pretrain_figures as pf
 from vtao_lib.config import load_config
 from vtao_lib.experiments import get_variant
+from vtao_lib.figures import pretrain as pf
 from vtao_lib.models import build_model
-from vtao_lib.pretrain import (
-    CHECKPOINT,
-    ENCODER,
-    LOSSES,
-    METADATA,
-    TERMS,
-    load_encoder,
-    pretrain,
-    pretrain_config,
-)
+from vtao_lib.models.encoder import ENCODER, load_encoder, pretrain_config
+from vtao_lib.pretrain import CHECKPOINT, LOSSES, METADATA, TERMS, pretrain
 
 torch.set_num_threads(1)
 SIZE = 32  # px; patch 16: 4 patches

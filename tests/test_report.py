@@ -8,9 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from vtao_lib import report as rep
+from vtao_lib.eval import stats, tables
 from vtao_lib.experiments import TABLE1_METHODS, TABLE2_COLUMNS, TABLE2_METHODS, VARIANTS, table2_row
 from vtao_lib.figures import new_figure, save_png
+from vtao_lib.figures import report as figs
 
 PROVENANCE = {"config": "seed: 0\n", "commit": "0123abc", "created_by": "tests/test_report.py"}
 H, S, F = (True, True), (True, False), (False, False)  # honest success, success only, failure
@@ -58,12 +59,12 @@ def write_eval_csvs(root, outcomes=OUTCOMES) -> list:
 
 @pytest.fixture
 def episodes(tmp_path):
-    return rep.load_episodes(write_eval_csvs(tmp_path))
+    return stats.load_episodes(write_eval_csvs(tmp_path))
 
 
 @pytest.fixture
 def aggregated(episodes):
-    return rep.aggregate(rep.success_rates(episodes), n_boot=200)
+    return stats.aggregate(stats.success_rates(episodes), n_boot=200)
 
 
 def agg_row(aggregated, method, split="seen", factor=1):
@@ -87,8 +88,8 @@ def test_aggregate_mean_and_sample_std_by_hand(aggregated):
 
 
 def test_bootstrap_interval_matches_a_plain_loop(episodes):
-    rates = rep.success_rates(episodes)
-    aggregated = rep.aggregate(rates, n_boot=500, seed=7)
+    rates = stats.success_rates(episodes)
+    aggregated = stats.aggregate(rates, n_boot=500, seed=7)
     vtao = rates[(rates.method == "VTAO") & (rates.split == "seen") & (rates.substeps_factor == 1)]
     n = vtao.sort_values("seed").episodes.to_numpy()
     for metric, hits in (("success", [3, 2, 4]), ("honest_success", [2, 1, 4])):
@@ -105,18 +106,20 @@ def test_bootstrap_interval_matches_a_plain_loop(episodes):
 
 
 def test_format_rate_rounds_half_up_and_marks_one_seed(tmp_path):
-    assert rep.format_rate(62.5, 3.5, 3) == "63±4"
-    assert rep.format_rate(63.4, 4.49, 2) == "63±4"
-    assert rep.format_rate(2 / 3 * 100, float("nan"), 1) == "67 (1 seed)"
+    assert stats.format_rate(62.5, 3.5, 3) == "63±4"
+    assert stats.format_rate(63.4, 4.49, 2) == "63±4"
+    assert stats.format_rate(2 / 3 * 100, float("nan"), 1) == "67 (1 seed)"
     one_seed = {k: v for k, v in OUTCOMES.items() if k[1] == 0}
-    aggregated = rep.aggregate(rep.success_rates(rep.load_episodes(write_eval_csvs(tmp_path, one_seed))))
+    aggregated = stats.aggregate(
+        stats.success_rates(stats.load_episodes(write_eval_csvs(tmp_path, one_seed)))
+    )
     vtao = agg_row(aggregated, "VTAO")
     assert math.isnan(vtao.success_std) and vtao.success_text == "75 (1 seed)"
-    assert rep.main_table(aggregated).set_index("Method").loc["VTAO", "Data"] == "1 seed"
+    assert tables.main_table(aggregated).set_index("Method").loc["VTAO", "Data"] == "1 seed"
 
 
 def test_honest_success_counts_only_honest_episodes(episodes):
-    rates = rep.success_rates(episodes).set_index(["method", "seed", "split", "substeps_factor"])
+    rates = stats.success_rates(episodes).set_index(["method", "seed", "split", "substeps_factor"])
     assert rates.loc[("VTAO", 0, "seen", 1), ["episodes", "successes", "honest_successes"]].tolist() == [
         4,
         3,
@@ -127,15 +130,17 @@ def test_honest_success_counts_only_honest_episodes(episodes):
 
 
 def test_doubled_substeps_go_to_the_robustness_column_only(aggregated):
-    row = rep.main_table(aggregated, robustness_factor=2).set_index("Method").loc["VTAO"]
+    row = tables.main_table(aggregated, robustness_factor=2).set_index("Method").loc["VTAO"]
     assert row["Honest seen, substeps x2"].startswith("50±50 [")  # 0, 50, 100 %
     assert row["Honest seen"].startswith("58±38 [") and row["Seen"].startswith("75±25 [")
     assert row["Unseen"].startswith("33±29 [")  # 50, 50, 0 %: variance (277.78 * 2 + 1111.11) / 2
-    assert rep.main_table(aggregated).set_index("Method").loc["Base", "Honest seen, substeps x2"] == "not run"
+    assert (
+        tables.main_table(aggregated).set_index("Method").loc["Base", "Honest seen, substeps x2"] == "not run"
+    )
 
 
 def test_missing_methods_are_not_run_in_table_order(aggregated):
-    main = rep.main_table(aggregated)
+    main = tables.main_table(aggregated)
     assert main.Method.tolist() == list(TABLE1_METHODS)
     for method in set(TABLE1_METHODS) - {"VTAO", "Base"}:
         cells = main.set_index("Method").loc[method]
@@ -146,17 +151,19 @@ def test_missing_methods_are_not_run_in_table_order(aggregated):
 def test_aliases_fill_v1_and_v3(tmp_path):
     outcomes = {("VTA", 0, "seen", 1): [H, F], ("VTA", 1, "seen", 1): [H, H], ("VT", 0, "seen", 1): [S, F]}
     outcomes |= {("v3", 0, "seen", 1): [F, F]}  # v3 has runs of its own: they win over the alias
-    aggregated = rep.aggregate(rep.success_rates(rep.load_episodes(write_eval_csvs(tmp_path, outcomes))))
-    table = rep.ablation_table(aggregated, aliases={"v1": "VTA", "v3": "VT"}).set_index("Method")
-    vta = rep.main_table(aggregated).set_index("Method").loc["VTA"]
+    aggregated = stats.aggregate(
+        stats.success_rates(stats.load_episodes(write_eval_csvs(tmp_path, outcomes)))
+    )
+    table = tables.ablation_table(aggregated, aliases={"v1": "VTA", "v3": "VT"}).set_index("Method")
+    vta = tables.main_table(aggregated).set_index("Method").loc["VTA"]
     assert table.loc["v1", "Honest seen"] == vta["Honest seen"] and table.loc["v1", "Seen"] == vta["Seen"]
     assert table.loc["v1", "Data"] == "VTA's runs (v1 = VTA), 2 seeds"
     assert table.loc["v3", "Data"] == "1 seed" and table.loc["v3", "Seen"].startswith("0 (1 seed)")
-    assert rep.ablation_table(aggregated).set_index("Method").loc["v1", "Seen"] == "not run"
+    assert tables.ablation_table(aggregated).set_index("Method").loc["v1", "Seen"] == "not run"
 
 
 def test_tables_have_the_papers_columns_and_values(aggregated):
-    ablation = rep.ablation_table(aggregated)
+    ablation = tables.ablation_table(aggregated)
     result_columns = ["Honest seen", "Honest unseen", "Seen", "Paper seen", "Unseen", "Paper unseen"]
     assert ablation.columns.tolist() == ["Method", *TABLE2_COLUMNS, *result_columns, "Data"]
     assert ablation.Method.tolist() == ["Ours (VTAO)", *TABLE2_METHODS[1:]]
@@ -166,16 +173,16 @@ def test_tables_have_the_papers_columns_and_values(aggregated):
     for name in TABLE2_METHODS[1:]:
         assert rows.loc[name, list(TABLE2_COLUMNS)].to_dict() == table2_row(VARIANTS[name])
         assert rows.loc[name, "Paper seen"] == VARIANTS[name].paper_seen
-    main = rep.main_table(aggregated).set_index("Method")
+    main = tables.main_table(aggregated).set_index("Method")
     assert main.columns.tolist() == [*result_columns, "Honest seen, substeps x2", "Data"]
     assert main.loc["VTAO", ["Paper seen", "Paper unseen"]].tolist() == ["63±4", "51±7"]
     assert (main.drop(index="VTAO")[["Paper seen", "Paper unseen"]] == "not given").all().all()
 
 
 def test_write_table_and_readme(aggregated, tmp_path):
-    main = rep.main_table(aggregated)
-    csv, md, sidecar = rep.write_table(
-        main, tmp_path / "tables" / "main", PROVENANCE, "Main", rep.MAIN_CAPTION
+    main = tables.main_table(aggregated)
+    csv, md, sidecar = tables.write_table(
+        main, tmp_path / "tables" / "main", PROVENANCE, "Main", tables.MAIN_CAPTION
     )
     assert pd.read_csv(csv, keep_default_na=False).equals(main)
     meta = json.loads(sidecar.read_text())
@@ -186,8 +193,8 @@ def test_write_table_and_readme(aggregated, tmp_path):
     )
     text = md.read_text()
     assert text.startswith("# Main\n") and "| VTAO | 58±38 [" in text and "commit `0123abc`" in text
-    readme = rep.readme_main_table(main, PROVENANCE)
-    assert rep.markdown_table(main) in readme and "results/default/tables/main.md" in readme
+    readme = tables.readme_main_table(main, PROVENANCE)
+    assert tables.markdown_table(main) in readme and "results/default/tables/main.md" in readme
     assert sorted(p.name for p in (tmp_path / "tables").iterdir()) == ["main.csv", "main.json", "main.md"]
 
 
@@ -206,14 +213,14 @@ def test_bad_csv_names_file_and_column(tmp_path, change, message):
     path.parent.mkdir()
     change(pd.DataFrame(episode_rows({("VTAO", 0, "seen", 1): [H, F]}))).to_csv(path, index=False)
     with pytest.raises(ValueError, match=message) as err:
-        rep.load_episodes([path])
+        stats.load_episodes([path])
     assert str(path) in str(err.value)
 
 
 def test_a_run_in_two_files_is_refused(tmp_path):
     first, second = write_eval_csvs(tmp_path / "a"), write_eval_csvs(tmp_path / "b")
     with pytest.raises(ValueError, match="also in"):
-        rep.load_episodes([first[0], second[0]])
+        stats.load_episodes([first[0], second[0]])
 
 
 def write_progress(root, method, seed, scale) -> list:
@@ -244,9 +251,9 @@ def png_size(path) -> tuple[int, int]:
 
 def test_progress_paths_and_stage_axis(tmp_path):
     write_progress(tmp_path, "VTAO", 0, 1.0)
-    found = rep.progress_paths(tmp_path, ["VTAO", "Base"], [0, 1])
+    found = stats.progress_paths(tmp_path, ["VTAO", "Base"], [0, 1])
     assert found["Base"] == {} and list(found["VTAO"]) == [0] and len(found["VTAO"][0]) == 2
-    curve, switch = rep.seed_curve(found["VTAO"][0])
+    curve, switch = stats.seed_curve(found["VTAO"][0])
     assert switch == 5 and curve.x.tolist() == list(range(1, 11))
     assert curve.success.iloc[5] == pytest.approx(60.0) and math.isnan(curve.success.iloc[0])
 
@@ -255,30 +262,33 @@ def test_figures_are_written_and_deterministic(aggregated, episodes, tmp_path):
     for method, scale in (("VTAO", 1.0), ("Base", 0.3), ("VTA", 0.8)):
         for seed in (0, 1):
             write_progress(tmp_path / "rl", method, seed, scale * (1 + 0.1 * seed))
-    progress = rep.progress_paths(tmp_path / "rl", [*TABLE1_METHODS, "v1", "v2"], [0, 1])
+    progress = stats.progress_paths(tmp_path / "rl", [*TABLE1_METHODS, "v1", "v2"], [0, 1])
     pretrain = {}
     for name in ("VTA", "VTAO"):
         fig = new_figure((90, 60))
         fig.add_subplot().plot([0, 1], [1, 0])
         pretrain[name] = save_png(fig, tmp_path / f"pretrain_{name}_image.png")
-    per_bottle = rep.success_rates(episodes, per_bottle=True)
+    per_bottle = stats.success_rates(episodes, per_bottle=True)
     draws = {
-        "training": lambda p: rep.training_curves(progress, p, PROVENANCE),
-        "ablation": lambda p: rep.ablation_panels(progress, p, PROVENANCE, aliases={"v1": "VTA"}),
-        "bars": lambda p: rep.evaluation_bars(aggregated, p, PROVENANCE),
-        "bottles": lambda p: rep.bottle_heatmap(per_bottle, p, PROVENANCE, methods=["VTAO", "Base", "V"]),
-        "montage": lambda p: rep.reconstruction_montage(pretrain, p, PROVENANCE, columns=2),
+        "training": lambda p: figs.training_curves(progress, p, PROVENANCE),
+        "ablation": lambda p: figs.ablation_panels(progress, p, PROVENANCE, aliases={"v1": "VTA"}),
+        "bars": lambda p: figs.evaluation_bars(aggregated, p, PROVENANCE),
+        "bottles": lambda p: figs.bottle_heatmap(per_bottle, p, PROVENANCE, methods=["VTAO", "Base", "V"]),
+        "montage": lambda p: figs.reconstruction_montage(pretrain, p, PROVENANCE, columns=2),
     }
     for name, draw in draws.items():
         a, b = draw(tmp_path / "a" / f"{name}.png"), draw(tmp_path / "b" / f"{name}.png")
         assert a.read_bytes() == b.read_bytes(), name
-        assert rep.png_provenance(a) == PROVENANCE and b"Software" not in a.read_bytes()
-    assert png_size(tmp_path / "a" / "training.png") == rep.TRAINING_PX
-    assert png_size(tmp_path / "a" / "montage.png") == (2 * rep.MONTAGE_TILE_PX[0], rep.MONTAGE_TILE_PX[1])
+        assert figs.png_provenance(a) == PROVENANCE and b"Software" not in a.read_bytes()
+    assert png_size(tmp_path / "a" / "training.png") == figs.TRAINING_PX
+    assert png_size(tmp_path / "a" / "montage.png") == (
+        2 * figs.MONTAGE_TILE_PX[0],
+        figs.MONTAGE_TILE_PX[1],
+    )
     assert png_size(tmp_path / "a" / "bottles.png") == (
-        200 + 6 * rep.HEATMAP_COLUMN_PX,
+        200 + 6 * figs.HEATMAP_COLUMN_PX,
         130 + 3 * 34,
     )  # bottles 0-3, 10, 11
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == sorted(f"{n}.png" for n in draws)
     with pytest.raises(ValueError, match="no training runs"):
-        rep.training_curves({"V": {}}, tmp_path / "none.png", PROVENANCE)
+        figs.training_curves({"V": {}}, tmp_path / "none.png", PROVENANCE)

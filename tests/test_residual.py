@@ -6,8 +6,8 @@ import pytest
 from gymnasium import spaces
 
 from vtao_lib.config import load_config
-from vtao_lib.rl.residual import PHASE_KEY, GaitResidual
 from vtao_lib.sim.scripted import backend_gait
+from vtao_lib.study.residual import PHASE_KEY, GaitResidual
 
 
 class RecordingEnv(gym.Env):

@@ -21,12 +21,13 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
 from synthetic_data import synthetic_dataset
 
-from vtao_lib import rl_figures
 from vtao_lib.config import load_config
 from vtao_lib.experiments import VARIANTS
+from vtao_lib.figures import rl as rl_figures
 from vtao_lib.models import build_model
-from vtao_lib.pretrain import FrozenEncoder, load_encoder, pretrain
-from vtao_lib.rl import curriculum
+from vtao_lib.models.encoder import FrozenEncoder, load_encoder
+from vtao_lib.pretrain import pretrain
+from vtao_lib.rl import curriculum, policies
 from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog
 from vtao_lib.rl.policies import policy_spec
@@ -171,7 +172,7 @@ def test_policy_spec_of_every_method():
 )
 def test_each_method_builds_its_policy_with_the_right_input_size(variant, features, encoder_path, tmp_path):
     cfg = tiny_config()
-    encoder = curriculum.open_encoder(variant, encoder_path if variant == "VTAO" else None, cfg, "cpu")
+    encoder = policies.open_encoder(variant, encoder_path if variant == "VTAO" else None, cfg, "cpu")
     venv = curriculum.make_policy_env(cfg, variant, 1, encoder, "cpu")
     model = curriculum.new_ppo(cfg, variant, venv, 0, "cpu", tmp_path)
     policy = model.policy
@@ -299,7 +300,7 @@ def test_an_interrupted_stage_resumes_from_its_checkpoint(tmp_path):
         and (stale / "progress.csv").exists()
     )
     assert list(pd.read_csv(progress).iteration) == [1, 2, 3]
-    frames = rollout_frames(curriculum.load_policy(final), cfg, "Base", 1, 2, seed=3)
+    frames = rollout_frames(policies.load_policy(final), cfg, "Base", 1, 2, seed=3)
     assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * 2  # rendered though Base sees no image
 
 
@@ -324,7 +325,7 @@ def test_figures_and_rollout_strip(curriculum_run, encoder_path, tmp_path):
     x, boundary = rl_figures.curriculum_axis(rows)
     assert list(x) == [1, 2] and boundary == 1
     frames = rollout_frames(
-        curriculum.load_policy(final), cfg, "VTAO", 2, 3, seed=5, encoder=load_encoder(encoder_path)
+        policies.load_policy(final), cfg, "VTAO", 2, 3, seed=5, encoder=load_encoder(encoder_path)
     )
     assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * len(frames)
     assert frames[-1]["step"] <= 10 and all(f["tactile"].shape == (40,) for f in frames)
@@ -341,7 +342,7 @@ def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(curriculum_run, encod
     from synthetic_data import write_cylinder_bottle
 
     from vtao_lib.assets.bottles import load_bottle_folder
-    from vtao_lib.evaluate import evaluate_policy
+    from vtao_lib.eval.protocol import evaluate_policy
 
     for name, radius in (("mine", 0.03), ("yours", 0.027)):
         write_cylinder_bottle(tmp_path / "bottles" / name, radius, 0.11, 0.015, 0.02)

@@ -156,7 +156,11 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     assert stage2["episodes"] == 2 and 0.0 <= stage2["upright_share"] <= 1.0 and stage2["mean_steps"] <= 8
     if "sac" in base:  # the replay command on the run's checkpoint
         strip = tmp_path / "strip.png"
-        cmd = [sys.executable, "-m", "vtao_lib.rl.replay", str(tmp_path / "ckpt" / config.stem / "0")]
+        cmd = [
+            sys.executable,
+            str(ROOT / "benchmarks" / "replay.py"),
+            str(tmp_path / "ckpt" / config.stem / "0"),
+        ]
         replayed = subprocess.run(
             cmd + ["--episodes", "3", "--strip", str(strip)],
             capture_output=True,
@@ -202,8 +206,8 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
 def test_behaviour_cloning_fits_the_demonstrated_actions_and_returns():
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from vtao_lib.rl.demonstrations import Demonstrations, clone_into_ppo
-    from vtao_lib.rl.privileged import make_learner, make_vec_env
+    from vtao_lib.study.demonstrations import Demonstrations, clone_into_ppo
+    from vtao_lib.study.learners import make_learner, make_vec_env
 
     cfg = load_config(ROOT / "config" / "study" / "honest_ppo_mujoco.yaml")
     lc = dataclasses.replace(cfg.learnability, n_steps=32, batch_size=32, net_arch=[64, 64])

@@ -5,9 +5,9 @@ import struct
 import numpy as np
 import pytest
 
-from vtao_lib import task_figures as tf
 from vtao_lib.assets.bottles import make_bottle_set
 from vtao_lib.config import DEFAULT_PROFILE, load_config
+from vtao_lib.figures import task as tf
 
 SMOKE = DEFAULT_PROFILE.parent / "smoke.yaml"
 

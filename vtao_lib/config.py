@@ -477,6 +477,15 @@ def load_config(path: str | Path | None = None) -> Config:
     return config_from_dict(_read_profile(Path(path) if path is not None else DEFAULT_PROFILE))
 
 
+def with_substeps_scaled(cfg: Config, factor: int) -> Config:
+    """The same config with the physics rate (and so the substeps per control step) of every backend
+    multiplied."""
+    env = cfg.env
+    phys = dataclasses.replace(env.physics, physics_hz=env.physics.physics_hz * factor)
+    mj = dataclasses.replace(env.mujoco, physics_hz=env.mujoco.physics_hz * factor)
+    return dataclasses.replace(cfg, env=dataclasses.replace(env, physics=phys, mujoco=mj))
+
+
 def _check_consistency(cfg: Config) -> None:
     phys = cfg.env.physics
     for key, hz in (

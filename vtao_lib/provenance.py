@@ -14,7 +14,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 # What makes an output: code, configuration, notebooks and the environment; never the outputs themselves.
 CODE_PATHS = (
-    "vtao_lib", "config", "notebooks", "benchmarks", "profiles", "Snakefile", "environment.lock",
+    "vtao_lib", "config", "notebooks", "benchmarks", "profiles", "Snakefile", "workflow", "environment.lock",
     "pyproject.toml", "Makefile",
 )  # fmt: skip
 

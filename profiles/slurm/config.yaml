@@ -1,8 +1,8 @@
 # The same workflow on a SLURM cluster (snakemake-executor-plugin-slurm, pinned in environment.lock):
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml
 #   snakemake --profile profiles/slurm --configfile config/paper.yaml --dry-run   # lists the jobs
-# Per-rule threads, memory and runtime come from the Snakefile; the values here override them for the
-# paper's scale. Set slurm_account / slurm_partition to your cluster's (`--default-resources
+# Per-rule threads, memory and runtime come from the rules (workflow/rules/*.smk); the values here override
+# them for the paper's scale. Set slurm_account / slurm_partition to your cluster's (`--default-resources
 # slurm_account=...` on the command line also works). Pre-training asks for one GPU (`device: auto` in the
 # config then runs it on CUDA); everything else runs on CPUs.
 executor: slurm

@@ -41,12 +41,12 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 
 from vtao_lib.config import Config, load_config, to_dict
-from vtao_lib.experiments import get_variant, pretrain_source
-from vtao_lib.pretrain import FrozenEncoder, load_encoder, resolve_device
+from vtao_lib.experiments import get_variant
+from vtao_lib.models.encoder import FrozenEncoder, resolve_device
 from vtao_lib.provenance import provenance
 from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
-from vtao_lib.rl.policies import policy_spec
+from vtao_lib.rl.policies import open_encoder, policy_spec
 from vtao_lib.rl.stage_checkpoint import (
     CHECKPOINTS,
     STATE,
@@ -101,30 +101,6 @@ def make_vec_env(cfg: Config, stage: int, obs_keys: tuple[str, ...], n_envs: int
 
     fns = [make] * n_envs
     return VecMonitor(SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns))
-
-
-def open_encoder(variant_name: str, encoder_path, cfg: Config, device) -> FrozenEncoder | None:
-    """The frozen encoder the method needs (None for VTA-Scr, Base, Base+Obj); wrong ones are refused."""
-    name = get_variant(variant_name).name
-    _, needs_encoder, _ = policy_spec(name, cfg)
-    if not needs_encoder:
-        if encoder_path is not None:
-            raise ValueError(f"variant {name} has no pre-trained encoder; got encoder {encoder_path}")
-        return None
-    if encoder_path is None:
-        raise ValueError(f"variant {name} needs the encoder pre-trained as {pretrain_source(name)}")
-    try:
-        encoder = load_encoder(encoder_path, expected_variant=name, device=device)
-    except ValueError as err:
-        raise ValueError(
-            f"{err} (variant {name} uses the encoder pre-trained as {pretrain_source(name)})"
-        ) from err
-    if get_variant(name).vision and encoder.image_size != cfg.env.image_size:
-        raise ValueError(
-            f"{encoder_path} was pre-trained on {encoder.image_size} px images, the envs render "
-            f"env.image_size = {cfg.env.image_size} px"
-        )
-    return encoder
 
 
 def make_policy_env(
@@ -335,11 +311,6 @@ def write_metadata(cfg: Config, variant: str, seed: int, out: Path, encoder_path
         **provenance(cfg, CREATED_BY),
     }
     return write_json(out / METADATA, metadata)
-
-
-def load_policy(path: str | Path, device: str | torch.device = "cpu") -> PPO:
-    """A stage's PPO zip (e.g. :func:`final_model`), without envs."""
-    return PPO.load(Path(path), device=device)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -16,7 +16,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from vtao_lib.experiments import get_variant
-from vtao_lib.pretrain import FrozenEncoder
+from vtao_lib.models.encoder import FrozenEncoder
 
 PROPRIO_DIM = 96  # joint_pos [48] then joint_vel [48], right hand first
 

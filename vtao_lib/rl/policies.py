@@ -16,13 +16,17 @@ The policy and value MLPs (``cfg.rl.net_arch``) follow the features; actor and c
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import torch
 from gymnasium import spaces
+from stable_baselines3 import PPO
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import Tensor, nn
 
 from vtao_lib.config import Config
-from vtao_lib.experiments import get_variant
+from vtao_lib.experiments import get_variant, pretrain_source
+from vtao_lib.models.encoder import FrozenEncoder, load_encoder
 from vtao_lib.rl.encoder_features import PROPRIO_DIM, encoder_inputs
 
 PROPRIO_KEYS = ("joint_pos", "joint_vel")
@@ -119,3 +123,33 @@ def policy_spec(variant_name: str, cfg: Config) -> tuple[tuple[str, ...], bool, 
         "log_std_init": cfg.rl.log_std_init,
     }
     return keys, variant.pretrained, kwargs
+
+
+# ----- loading -----------------------------------------------------------------------------------------
+def open_encoder(variant_name: str, encoder_path, cfg: Config, device) -> FrozenEncoder | None:
+    """The frozen encoder the method needs (None for VTA-Scr, Base, Base+Obj); wrong ones are refused."""
+    name = get_variant(variant_name).name
+    _, needs_encoder, _ = policy_spec(name, cfg)
+    if not needs_encoder:
+        if encoder_path is not None:
+            raise ValueError(f"variant {name} has no pre-trained encoder; got encoder {encoder_path}")
+        return None
+    if encoder_path is None:
+        raise ValueError(f"variant {name} needs the encoder pre-trained as {pretrain_source(name)}")
+    try:
+        encoder = load_encoder(encoder_path, expected_variant=name, device=device)
+    except ValueError as err:
+        raise ValueError(
+            f"{err} (variant {name} uses the encoder pre-trained as {pretrain_source(name)})"
+        ) from err
+    if get_variant(name).vision and encoder.image_size != cfg.env.image_size:
+        raise ValueError(
+            f"{encoder_path} was pre-trained on {encoder.image_size} px images, the envs render "
+            f"env.image_size = {cfg.env.image_size} px"
+        )
+    return encoder
+
+
+def load_policy(path: str | Path, device: str | torch.device = "cpu") -> PPO:
+    """A stage's PPO zip (e.g. :func:`final_model`), without envs."""
+    return PPO.load(Path(path), device=device)

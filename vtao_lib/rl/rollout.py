@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO
 
 from vtao_lib.config import Config
-from vtao_lib.pretrain import FrozenEncoder
+from vtao_lib.models.encoder import FrozenEncoder
 from vtao_lib.rl.encoder_features import encoder_observation
 from vtao_lib.rl.policies import policy_spec
 from vtao_lib.sim.env import BimanualBottleCapEnv
@@ -35,16 +38,26 @@ def rollout_frames(
     env = BimanualBottleCapEnv(
         stage=stage, bottles="seen", obs_keys=keys, render_mode="rgb_array", config=cfg
     )
-    keep = set(np.linspace(1, env.episode_length, n_frames).round().astype(int).tolist())
+
+    def act(obs: dict[str, np.ndarray]) -> np.ndarray:
+        batch = {key: obs[key][None] for key in obs_keys}  # [1, ...]
+        if encoder is not None:
+            batch = encoder_observation(encoder, batch, device)
+        return model.predict(batch, deterministic=True)[0][0]
+
+    return record_frames(env, act, n_frames, seed)
+
+
+def record_frames(env: gym.Env, act: Callable[[dict], np.ndarray], n_frames: int, seed: int) -> list[dict]:
+    """``n_frames`` evenly spaced steps of one episode of ``act`` (observation -> action) in ``env``, which
+    renders rgb arrays and observes "tactile"; each frame as :func:`rollout_frames` describes. Closes env."""
+    length = env.unwrapped.episode_length
+    keep = set(np.linspace(1, length, n_frames).round().astype(int).tolist())
     frames = []
     try:
         obs, _ = env.reset(seed=seed)
-        for t in range(1, env.episode_length + 1):
-            batch = {key: obs[key][None] for key in obs_keys}  # [1, ...]
-            if encoder is not None:
-                batch = encoder_observation(encoder, batch, device)
-            action, _ = model.predict(batch, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action[0])
+        for t in range(1, length + 1):
+            obs, _, terminated, truncated, info = env.step(act(obs))
             if t in keep or terminated or truncated:
                 frames.append(
                     {

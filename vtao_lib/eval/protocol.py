@@ -3,13 +3,13 @@
 > 4 rad; and the same again with the physics substeps multiplied (the robustness check: a result that
 lives on solver artefacts does not survive a finer step).
 
-One CSV row per episode (the contract of ``vtao_lib.report``): method, seed, bottle, split, episode,
+One CSV row per episode (the contract of ``vtao_lib.eval.stats``): method, seed, bottle, split, episode,
 substeps_factor, cap_angle, explained_fraction, max_penetration, max_contact_force, success (the paper's
 definition) and honest_success (also >= 80 % of the rotation explained, penetration < 5 mm, contact
 force < 20 N). Episode e of bottle b resets with seed ``1_000_000 + 10_000 * seed + 100 * b + e``, so
 every method meets the same initial states, and none of the training resets.
 
-    python -m vtao_lib.evaluate --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
+    python -m vtao_lib.eval.protocol --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
         [--encoder encoder.pt] [--bottles FOLDER]
 
 Beside the CSV, ``<seed>.json`` records the run (profile, commit, time) for the report.
@@ -30,17 +30,15 @@ import torch
 
 from vtao_lib.assets.bottles import Bottle, load_bottle_folder
 from vtao_lib.atomic import write_atomic
-from vtao_lib.config import Config, load_config
+from vtao_lib.config import Config, load_config, with_substeps_scaled
+from vtao_lib.eval.stats import EPISODE_COLUMNS
 from vtao_lib.experiments import get_variant
 from vtao_lib.provenance import git_commit
-from vtao_lib.report import EPISODE_COLUMNS
-from vtao_lib.rl.curriculum import load_policy, open_encoder
 from vtao_lib.rl.encoder_features import encoder_observation
-from vtao_lib.rl.policies import policy_spec
-from vtao_lib.rl.privileged import with_substeps_scaled
+from vtao_lib.rl.policies import load_policy, open_encoder, policy_spec
 from vtao_lib.sim.env import BimanualBottleCapEnv
 
-COLUMNS = EPISODE_COLUMNS  # the contract of vtao_lib.report
+COLUMNS = EPISODE_COLUMNS  # the contract of vtao_lib.eval.stats
 EVAL_SEED_BASE = 1_000_000
 
 

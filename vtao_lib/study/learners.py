@@ -6,8 +6,6 @@ methods: the paper's policies never see the object state (except the Base+Obj ba
 
 from __future__ import annotations
 
-import dataclasses
-
 import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO, SAC
@@ -15,9 +13,10 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from vtao_lib.config import Config, LearnabilityConfig
-from vtao_lib.rl.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
-from vtao_lib.rl.residual import GaitResidual
+from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.study.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
+from vtao_lib.study.residual import GaitResidual
 
 PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
 
@@ -30,22 +29,15 @@ def observation_keys(cfg: Config) -> tuple[str, ...]:
     return PRIVILEGED_KEYS + relative + (CRITIC_ONLY_KEYS if cfg.learnability.asymmetric_critic else ())
 
 
-def with_substeps_scaled(cfg: Config, factor: int) -> Config:
-    """The same config with the physics rate (and so the substeps per control step) of every backend
-    multiplied."""
-    env = cfg.env
-    phys = dataclasses.replace(env.physics, physics_hz=env.physics.physics_hz * factor)
-    mj = dataclasses.replace(env.mujoco, physics_hz=env.mujoco.physics_hz * factor)
-    return dataclasses.replace(cfg, env=dataclasses.replace(env, physics=phys, mujoco=mj))
-
-
-def learner_env(cfg: Config, stage: int, bottles="seen", training_signal: bool = False, **kwargs) -> gym.Env:
-    """One env as the learner sees it: its observation keys, and the gait under a residual policy when
-    ``learnability.residual_scale`` > 0 (``rl/residual.py``)."""
+def learner_env(
+    cfg: Config, stage: int, bottles="seen", training_signal: bool = False, extra_obs_keys=(), **kwargs
+) -> gym.Env:
+    """One env as the learner sees it: its observation keys (and ``extra_obs_keys``, e.g. for a figure), and
+    the gait under a residual policy when ``learnability.residual_scale`` > 0 (``study/residual.py``)."""
     env = BimanualBottleCapEnv(
         stage=stage,
         bottles=bottles,
-        obs_keys=observation_keys(cfg),
+        obs_keys=tuple(dict.fromkeys((*observation_keys(cfg), *extra_obs_keys))),
         config=cfg,
         training_signal=training_signal,
         **kwargs,
@@ -172,20 +164,13 @@ def evaluate_protocol(
 
 def rollout_frames(
     model: BaseAlgorithm, norm: VecNormalize, cfg: Config, stage: int, n_frames: int, seed: int
-):
-    """One deterministic episode on a seen bottle; ``n_frames`` evenly spaced ego frames and captions."""
-    env = learner_env(cfg, stage, image_size=96, render_mode="rgb_array")
-    frames, captions = [], []
-    keep = set(np.linspace(0, env.unwrapped.episode_length - 1, n_frames).round().astype(int).tolist())
-    try:
-        obs, _ = env.reset(seed=seed)
-        for t in range(env.unwrapped.episode_length):
-            obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
-            if t in keep or terminated or truncated:
-                frames.append(env.render())
-                captions.append(f"t={t + 1} cap {info['cap_angle']:.2f} rad")
-            if terminated or truncated:
-                break
-    finally:
-        env.close()
-    return frames, captions
+) -> list[dict]:
+    """One deterministic episode on a seen bottle: ``n_frames`` evenly spaced frames with their tactile
+    readout (``vtao_lib.rl.rollout.record_frames``; rendered at 96 px, whatever the learner observes)."""
+    env = learner_env(cfg, stage, image_size=96, render_mode="rgb_array", extra_obs_keys=("tactile",))
+    policy_keys = tuple(model.observation_space.spaces)
+
+    def act(obs: dict[str, np.ndarray]) -> np.ndarray:
+        return policy_action(model, norm, {key: obs[key] for key in policy_keys})
+
+    return record_frames(env, act, n_frames, seed)

@@ -1,6 +1,6 @@
 """Replay a privileged policy of the learnability study: what each episode did, and a strip of its frames.
 
-    python -m vtao_lib.rl.replay artifacts/study/honest_sac_mujoco/0 --episodes 20
+    python benchmarks/replay.py artifacts/study/honest_sac_mujoco/0 --episodes 20
 
 ``policy`` is a run folder of ``benchmarks/study.py`` (``model.zip``, ``vecnormalize.pkl`` and
 ``state.json``, whose configuration is the run's) or a model zip beside those files. Episodes are
@@ -21,8 +21,8 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.config import Config, config_from_dict, load_config
-from vtao_lib.rl.curves import frame_strip
-from vtao_lib.rl.privileged import EVAL_SEED, evaluate_protocol, make_vec_env, rollout_frames
+from vtao_lib.figures.rl import rollout_strip
+from vtao_lib.study.learners import EVAL_SEED, evaluate_protocol, make_vec_env, rollout_frames
 
 
 def load_policy(path: Path, config: str | None):
@@ -81,8 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     honest, raw = (np.mean([s[key] for s in summaries]) for key in ("honest_success", "success"))
     print(f"{len(summaries)} episodes: {honest:.0%} honest, {raw:.0%} raw")
     if args.strip is not None:
-        frames, captions = rollout_frames(model, norm, cfg, args.stage, 8, EVAL_SEED)
-        print(f"frames: {frame_strip(frames, captions, args.strip)}")
+        frames = rollout_frames(model, norm, cfg, args.stage, 8, EVAL_SEED)
+        print(f"frames: {rollout_strip(frames, args.strip)}")
     return 0
 
 

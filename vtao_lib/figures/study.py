@@ -12,7 +12,6 @@ import pandas as pd
 from vtao_lib.figures import new_figure, save_png
 
 CURVES_PX = (1200, 900)
-STRIP_FRAME_PX = 150
 
 
 def plot_training_curves(
@@ -20,7 +19,8 @@ def plot_training_curves(
 ) -> Path:
     """Four panels over environment steps, stages side by side: success (raw and honest, training moving
     average and deterministic evaluations), cap angle, explained fraction, penetration and contact force
-    against the honesty limits (``limits``: min_explained_fraction, max_penetration, max_contact_force)."""
+    against the honesty limits (``limits``: success_angle, min_explained_fraction, max_penetration,
+    max_contact_force)."""
     fig = new_figure(CURVES_PX)
     axes = fig.subplots(2, 2, sharex=True).ravel()
     curve = curve.copy()
@@ -38,7 +38,8 @@ def plot_training_curves(
     ax.set_ylim(-0.02, 1.02)
     ax.set_ylabel("success rate")
     axes[1].plot(curve.step, curve.cap_angle, color="tab:orange", label="cap angle at episode end")
-    axes[1].axhline(4.0, color="k", lw=0.8, ls=":", label="success: 4 rad")
+    success = limits["success_angle"]
+    axes[1].axhline(success, color="k", lw=0.8, ls=":", label=f"success: {success:g} rad")
     axes[1].set_ylabel("rad")
     axes[2].plot(curve.step, curve.explained_fraction, color="tab:purple", label="explained fraction")
     axes[2].axhline(limits["min_explained_fraction"], color="k", lw=0.8, ls=":", label="honesty limit")
@@ -56,16 +57,4 @@ def plot_training_curves(
     for ax in axes[2:]:
         ax.set_xlabel("environment steps (stage 1, then stage 2)")
     fig.tight_layout()
-    return save_png(fig, path)
-
-
-def frame_strip(frames: Sequence[np.ndarray], captions: Sequence[str], path: str | os.PathLike) -> Path:
-    """One row of rgb frames [H, W, 3] with a caption under each."""
-    n = len(frames)
-    fig = new_figure((STRIP_FRAME_PX * n, STRIP_FRAME_PX + 30))
-    for k, (frame, caption) in enumerate(zip(frames, captions, strict=True)):
-        ax = fig.add_axes((k / n, 30 / (STRIP_FRAME_PX + 30), 1 / n, STRIP_FRAME_PX / (STRIP_FRAME_PX + 30)))
-        ax.imshow(frame, interpolation="nearest")
-        ax.set_axis_off()
-        fig.text((k + 0.5) / n, 0.02, caption, ha="center", fontsize=7)
     return save_png(fig, path)

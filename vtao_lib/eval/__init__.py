@@ -1,0 +1,1 @@
+"""Evaluation: the paper's protocol (success on the seen and unseen bottles), its statistics and tables."""

@@ -1,0 +1,103 @@
+# Helpers and names the rules share: the resolved configuration, where outputs go, which encoders and RL
+# runs the configured methods need. BASE (the repository's root) is set by the top-level Snakefile.
+import hashlib
+import json
+import re
+import sys
+from pathlib import Path
+
+import yaml
+
+from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, merge_profiles, read_profile, to_dict
+from vtao_lib.experiments import TABLE1_METHODS, TABLE2_METHODS, get_variant, pretrain_source
+
+PYTHON = sys.executable
+PAPERMILL = f"{PYTHON} -m papermill --kernel python3"
+
+
+def profile_config():
+    """The configuration as ``load_config`` resolves it: default.yaml, then each --configfile with its
+    ``inherit:`` chain (which Snakemake's own merge ignores), then the --config overrides."""
+    data = read_profile(BASE / "config" / "default.yaml")
+    for path in workflow.config_settings.configfiles:
+        data = merge_profiles(data, read_profile(path))
+    return merge_profiles(data, dict(workflow.config_settings.config))
+
+
+try:
+    CFG = config_from_dict(coerce_strings(profile_config()))
+except ConfigError as err:
+    raise WorkflowError(f"invalid configuration: {err}")
+PROFILE = CFG.name
+RESOLVED = f"artifacts/config/{PROFILE}.yaml"
+ART = f"artifacts/{PROFILE}"  # large outputs of one profile: raw capture, dataset, checkpoints
+RESULTS = f"results/{PROFILE}"  # what a profile shows: figures, tables, eval, notebooks, runs (benchmark files)
+SHARDS = list(range(CFG.dataset.capture.shards))
+DATASET = f"{ART}/dataset/vtao.h5"
+# Encoders the configured methods need, each pre-trained once (v1 and v3 use VTA's and VT's).
+PRETRAINED = list(dict.fromkeys(pretrain_source(v) for v in CFG.variants if get_variant(v).pretrained))
+
+
+def pretrain_figures(name):
+    """The inspection figures of one pre-trained variant (only the modalities it reconstructs)."""
+    return [f"{RESULTS}/figures/pretrain_{name}_{kind}.png" for kind in get_variant(name).figure_kinds]
+
+
+# RL runs: one per distinct method (v1 and v3 are VTA and VT, trained once) and seed.
+RL_ALIASES = {v: pretrain_source(v) for v in CFG.variants if get_variant(v).pretrained and pretrain_source(v) != v}
+RL_METHODS = list(dict.fromkeys(RL_ALIASES.get(v, v) for v in CFG.variants))
+SEEDS = [int(s) for s in CFG.seeds]
+RL_DIR = f"{ART}/rl"
+LAST_STAGE = 2 if CFG.rl.stage2_iterations else 1
+METHOD_PATTERN = "|".join(re.escape(m) for m in RL_METHODS)
+
+
+def encoder_of(method):
+    """The encoder a method's policy reads ([] for VTA-Scr, Base and Base+Obj)."""
+    return [f"{ART}/pretrain/{method}/encoder.pt"] if get_variant(method).pretrained else []
+
+
+def encoder_arg(wildcards, input):
+    return f"--encoder {input.encoder}" if input.encoder else ""
+
+
+DATASET_FIGURES = [
+    f"{RESULTS}/figures/dataset_{name}.png"
+    for name in ("frames", "retargeting", "tactile_rates", "object_state", "lengths")
+]
+
+
+def write_resolved_config():
+    """The validated, merged configuration as one file the notebooks read; rewritten only on change, and
+    only when the workflow runs (``onstart``: a dry run writes nothing)."""
+    text = yaml.safe_dump(to_dict(CFG), sort_keys=False)
+    path = Path(RESOLVED)
+    if path.exists() and path.read_text() == text:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+onstart:
+    write_resolved_config()
+
+
+# Each job's one-line summary on the console once it succeeds: the last line of its log.
+DONE = " && printf '%s\\n' \"[{rule}] $(tail -c 600 {log:q} | tr '\\r' '\\n' | grep . | tail -n 1)\""
+
+
+def fingerprint(*sections):
+    """A short hash of the named config sections ("dataset.capture", "seed", ...). Rules take the resolved
+    config as a param, not an input, with the fingerprint of what they read beside it: Snakemake reruns a
+    job when its params change, so a change to one stage's settings reruns that stage and those after it,
+    not the stages before."""
+    data = to_dict(CFG)
+    picked = {}
+    for section in sections:
+        node = data
+        for key in section.split("."):
+            node = node[key]
+        picked[section] = node
+    return hashlib.sha1(json.dumps(picked, sort_keys=True).encode()).hexdigest()[:12]

@@ -1,0 +1,30 @@
+# The evaluation protocol per method and seed.
+
+
+rule evaluate:
+    """10 (default: 2) deterministic manipulations of every seen and unseen bottle, and the robustness rerun."""
+    input:
+        encoder=lambda wc: encoder_of(wc.method),
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{CFG.evaluation.stage}/stage{CFG.evaluation.stage}_final.zip",
+    output:
+        csv=f"{RESULTS}/eval/{{method}}/{{seed}}.csv",
+        run=f"{RESULTS}/eval/{{method}}/{{seed}}.json",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "evaluation"),
+        encoder=encoder_arg,
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/evaluate_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"{RESULTS}/runs/evaluate_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=120,
+    shell:
+        "{params.python} -m vtao_lib.eval.protocol --config {params.config} --variant {wildcards.method:q}"
+        " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output.csv:q} > {log:q} 2>&1" + DONE

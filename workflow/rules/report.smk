@@ -1,0 +1,41 @@
+# The paper's tables and figures (05_report).
+
+
+rule report:
+    """The paper's tables and figures beside its numbers, rendered to HTML."""
+    input:
+        nb=BASE / "notebooks/05_report.ipynb",
+        evals=expand(f"{RESULTS}/eval/{{method}}/{{seed}}.csv", method=RL_METHODS, seed=SEEDS),
+        curves=expand(f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip", method=RL_METHODS, seed=SEEDS),
+        pretrain=[f for v in PRETRAINED for f in pretrain_figures(v)],
+    output:
+        nb=f"{RESULTS}/notebooks/05_report_{PROFILE}.ipynb",
+        html=f"{RESULTS}/notebooks/05_report_{PROFILE}.html",
+        main=f"{RESULTS}/tables/main.md",
+        ablation=f"{RESULTS}/tables/ablation.md",
+    params:
+        figures_dir=f"{RESULTS}/figures",
+        eval_dir=f"{RESULTS}/eval",
+        tables=f"{RESULTS}/tables",
+        notebooks=f"{RESULTS}/notebooks",
+        papermill=PAPERMILL,
+        python=PYTHON,
+        config=RESOLVED,
+        methods=json.dumps(list(dict.fromkeys(TABLE1_METHODS + TABLE2_METHODS))),
+        aliases=json.dumps(RL_ALIASES),
+        rl_dir=lambda wc, input: str(Path(input.curves[0]).parents[3]),
+        html_name=f"05_report_{PROFILE}",
+    log:
+        f"logs/report_{PROFILE}.log",
+    benchmark:
+        f"{RESULTS}/runs/report_{PROFILE}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    shell:
+        "({params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p eval_dir {params.eval_dir}"
+        " -p rl_dir {params.rl_dir} -p figures_dir {params.figures_dir} -p tables_dir {params.tables}"
+        " -y '{{methods: {params.methods}, aliases: {params.aliases}}}'"
+        " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir {params.notebooks}"
+        " --output {params.html_name}) > {log} 2>&1" + DONE

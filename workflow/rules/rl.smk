@@ -1,0 +1,92 @@
+# Curriculum RL per method and seed: stage 1 -> stage 2 -> rl_report (03_rl).
+
+
+rule rl_stage1:
+    """Curriculum stage 1 (bottle fixed, stage-1 rewards) of one method and seed; resumes from checkpoints."""
+    input:
+        encoder=lambda wc: encoder_of(wc.method),
+    output:
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage1/stage1_final.zip",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "rl"),
+        out=lambda wc: f"{RL_DIR}/{wc.method}/{wc.seed}",
+        encoder=encoder_arg,
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/rl_stage1_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"{RESULTS}/runs/rl_stage1_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: CFG.rl.n_envs
+    resources:
+        mem_mb=4000,
+        runtime=240,
+    shell:
+        "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
+        " --seed {wildcards.seed} --stage 1 --out {params.out:q} {params.encoder} > {log:q} 2>&1" + DONE
+
+
+rule rl_stage2:
+    """Curriculum stage 2 (bottle free, stage-2 rewards) from the stage-1 weights."""
+    input:
+        encoder=lambda wc: encoder_of(wc.method),
+        init=f"{RL_DIR}/{{method}}/{{seed}}/stage1/stage1_final.zip",
+    output:
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage2/stage2_final.zip",
+    params:
+        python=PYTHON,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "rl"),
+        out=lambda wc: f"{RL_DIR}/{wc.method}/{wc.seed}",
+        encoder=encoder_arg,
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/rl_stage2_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"{RESULTS}/runs/rl_stage2_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: CFG.rl.n_envs
+    resources:
+        mem_mb=4000,
+        runtime=480,
+    shell:
+        "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
+        " --seed {wildcards.seed} --stage 2 --out {params.out:q} --init {input.init:q} {params.encoder}"
+        " > {log:q} 2>&1" + DONE
+
+
+rule rl_report:
+    """Training success, reward terms, honesty and an ego-view rollout strip of one trained method."""
+    input:
+        nb=BASE / "notebooks/03_rl.ipynb",
+        encoder=lambda wc: encoder_of(wc.method),
+        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip",
+    output:
+        nb=f"{RESULTS}/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb",
+        curves=f"{RESULTS}/figures/rl_{{method}}_{{seed}}_curves.png",
+    params:
+        figures_dir=f"{RESULTS}/figures",
+        papermill=PAPERMILL,
+        config=RESOLVED,
+        settings=fingerprint("seed", "env", "bottles", "rl"),
+        run_dir=lambda wc: f"{RL_DIR}/{wc.method}/{wc.seed}",
+        encoder=lambda wc, input: input.encoder[0] if input.encoder else "",
+    wildcard_constraints:
+        method=METHOD_PATTERN,
+        seed=r"\d+",
+    log:
+        f"logs/rl_report_{PROFILE}_{{method}}_{{seed}}.log",
+    benchmark:
+        f"{RESULTS}/runs/rl_report_{PROFILE}_{{method}}_{{seed}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    shell:
+        "{params.papermill} {input.nb} {output.nb:q} -p variant {wildcards.method:q} -p seed {wildcards.seed}"
+        " -p config_path {params.config} -p run_dir {params.run_dir:q} -p encoder_path '{params.encoder}'"
+        " -p figures_dir {params.figures_dir} > {log:q} 2>&1" + DONE

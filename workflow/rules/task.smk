@@ -1,0 +1,30 @@
+# The task: bottle set, scene and rewards along a scripted motion (00_task).
+
+
+rule task:
+    """The bottle set, the ego-centric scene with tactile readouts, rewards along a scripted motion."""
+    input:
+        nb=BASE / "notebooks/00_task.ipynb",
+    output:
+        nb=f"{RESULTS}/notebooks/00_task_{PROFILE}.ipynb",
+        bottles=f"{RESULTS}/figures/bottles.png",
+        scene=f"{RESULTS}/figures/scene.png",
+        ego=f"{RESULTS}/figures/ego_views.png",
+        rewards=f"{RESULTS}/figures/task_rewards.png",
+    params:
+        figures_dir=f"{RESULTS}/figures",
+        papermill=PAPERMILL,
+        config=RESOLVED,
+        settings=fingerprint("env", "bottles", "task_figures"),
+        image_size=CFG.env.image_size,
+    log:
+        f"logs/task_{PROFILE}.log",
+    benchmark:
+        f"{RESULTS}/runs/task_{PROFILE}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=20,
+    shell:
+        "{params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p image_size {params.image_size}"
+        " -p figures_dir {params.figures_dir} > {log} 2>&1" + DONE
