@@ -8,7 +8,7 @@ CORES ?= 2
 CONFIG ?= config/default.yaml
 PROFILE ?= $(notdir $(basename $(CONFIG)))  # the profile name: results/$(PROFILE)/
 
-.PHONY: reproduce test lint format bench times learnability study study-summary smoke dry-run clean-venv
+.PHONY: reproduce test test-quick lint format bench times learnability study study-summary smoke dry-run clean-venv
 
 $(STAMP): environment.lock pyproject.toml
 	rm -rf $(VENV)
@@ -32,6 +32,9 @@ test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest
+
+test-quick: $(STAMP)   # the tests without the workflow's real runs (pytest -m "not slow"): the quick loop
+	$(BIN)/python -m pytest -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

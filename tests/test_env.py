@@ -516,12 +516,10 @@ def test_bottle_selection_respected():
         env.close()
 
 
-def test_user_bottles_join_the_env_after_the_procedural_set(tmp_path):
-    from synthetic_data import write_cylinder_bottle
-
+def test_user_bottles_join_the_env_after_the_procedural_set(tmp_path, make_cylinder_bottle):
     from vtao_lib.assets.bottles import load_bottle_from_files
 
-    body, cap = write_cylinder_bottle(tmp_path, 0.033, 0.12, 0.016, 0.02)
+    body, cap = make_cylinder_bottle(tmp_path, 0.033, 0.12, 0.016, 0.02)
     for selection, ids in (
         (tmp_path, [15]),
         ([2, load_bottle_from_files(body, cap, "u")], [2, 15]),

@@ -10,7 +10,6 @@ import mujoco
 import numpy as np
 import pybullet as p
 import pytest
-from synthetic_data import write_cylinder_bottle
 
 from vtao_lib.assets.bottles import load_bottle_from_files, make_bottle_set
 from vtao_lib.assets.hand_model import COUPLED_JOINTS, JOINT_NAMES
@@ -248,8 +247,8 @@ def test_random_actions_succeed_never_nor_penetrate(mj_env):
     assert worst < 0.005
 
 
-def test_user_mesh_bottle_goes_through_the_mujoco_path(tmp_path):
-    bottle = load_bottle_from_files(*write_cylinder_bottle(tmp_path, 0.03, 0.10, 0.015, 0.02), name="user")
+def test_user_mesh_bottle_goes_through_the_mujoco_path(tmp_path, make_cylinder_bottle):
+    bottle = load_bottle_from_files(*make_cylinder_bottle(tmp_path, 0.03, 0.10, 0.015, 0.02), name="user")
     assert bottle.body_collision is None  # a user body collides as its convex hull
     scene = MujocoScene(_config().env, 2, [bottle])
     try:

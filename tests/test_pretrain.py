@@ -11,7 +11,6 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
-from synthetic_data import synthetic_dataset
 
 from vtao_lib.config import load_config
 from vtao_lib.experiments import get_variant
@@ -40,9 +39,9 @@ def tiny_config(epochs: int = 2, image_size: int = SIZE):
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(tmp_path_factory, make_synthetic_dataset):
     """4 trajectories of 32 px frames, 2 held out."""
-    return synthetic_dataset(tmp_path_factory.mktemp("data"), LENGTHS, SIZE)
+    return make_synthetic_dataset(tmp_path_factory.mktemp("data"), LENGTHS, SIZE)
 
 
 @pytest.fixture(scope="module")

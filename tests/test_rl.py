@@ -19,7 +19,6 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
-from synthetic_data import synthetic_dataset
 
 from vtao_lib.config import load_config
 from vtao_lib.experiments import VARIANTS
@@ -57,10 +56,10 @@ def tiny_config(**rl):
 
 
 @pytest.fixture(scope="module")
-def encoder_path(tmp_path_factory):
+def encoder_path(tmp_path_factory, make_synthetic_dataset):
     """A VTAO encoder pre-trained by ``pretrain`` on 4 synthetic trajectories (2 held out)."""
     directory = tmp_path_factory.mktemp("pretrain")
-    dataset = synthetic_dataset(directory, dict.fromkeys(range(4), 8), SIZE)
+    dataset = make_synthetic_dataset(directory, dict.fromkeys(range(4), 8), SIZE)
     return pretrain(tiny_config(), "VTAO", dataset, directory / "VTAO", **QUIET)
 
 
@@ -338,14 +337,14 @@ def test_figures_and_rollout_strip(curriculum_run, encoder_path, tmp_path):
     assert all(path.stat().st_size > 1000 for path in paths)
 
 
-def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(curriculum_run, encoder_path, tmp_path):
-    from synthetic_data import write_cylinder_bottle
-
+def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(
+    curriculum_run, encoder_path, tmp_path, make_cylinder_bottle
+):
     from vtao_lib.assets.bottles import load_bottle_folder
     from vtao_lib.eval.protocol import evaluate_policy
 
     for name, radius in (("mine", 0.03), ("yours", 0.027)):
-        write_cylinder_bottle(tmp_path / "bottles" / name, radius, 0.11, 0.015, 0.02)
+        make_cylinder_bottle(tmp_path / "bottles" / name, radius, 0.11, 0.015, 0.02)
     _, final = curriculum_run
     cfg = tiny_config()
     once = dataclasses.replace(cfg.evaluation, episodes_per_bottle=1, robustness_episodes_per_bottle=0)

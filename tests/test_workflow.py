@@ -83,6 +83,7 @@ def test_bad_config_fails_with_the_key_name(tmp_path):
     assert "'variants'" in run.stdout + run.stderr and "'v9'" in run.stdout + run.stderr
 
 
+@pytest.mark.slow
 def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
     smoke = str(ROOT / "config/smoke.yaml")
     first = _snakemake("--cores", "2", "--configfile", smoke, cwd=tmp_path)

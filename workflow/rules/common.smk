@@ -84,8 +84,13 @@ onstart:
     write_resolved_config()
 
 
-# Each job's one-line summary on the console once it succeeds: the last line of its log.
-DONE = " && printf '%s\\n' \"[{rule}] $(tail -c 600 {log:q} | tr '\\r' '\\n' | grep . | tail -n 1)\""
+def with_summary(command):
+    """The shell command, then its job's one-line summary on the console once it succeeds: the last line
+    of its log, after the log's name (rule, profile and wildcards)."""
+    return (
+        command + " && printf '%s\\n' \"[$(basename {log:q} .log)] "
+        "$(tail -c 600 {log:q} | tr '\\r' '\\n' | grep . | tail -n 1)\""
+    )
 
 
 def fingerprint(*sections):

@@ -19,8 +19,10 @@ rule capture:
         mem_mb=3000,
         runtime=120,
     shell:
-        "{params.python} -m vtao_lib.data.pipeline capture --config {params.config} --shard {wildcards.shard}"
-        " --raw-root {params.raw_root} --manifest {output.manifest} > {log} 2>&1" + DONE
+        with_summary(
+            "{params.python} -m vtao_lib.data.pipeline capture --config {params.config} --shard {wildcards.shard}"
+            " --raw-root {params.raw_root} --manifest {output.manifest} > {log} 2>&1"
+        )
 
 
 rule process:
@@ -42,8 +44,10 @@ rule process:
         mem_mb=4000,
         runtime=120,
     shell:
-        "{params.python} -m vtao_lib.data.pipeline process --config {params.config}"
-        " --manifest {input.manifest} --out {output.shard} > {log} 2>&1" + DONE
+        with_summary(
+            "{params.python} -m vtao_lib.data.pipeline process --config {params.config}"
+            " --manifest {input.manifest} --out {output.shard} > {log} 2>&1"
+        )
 
 
 rule dataset:
@@ -65,8 +69,10 @@ rule dataset:
         mem_mb=4000,
         runtime=30,
     shell:
-        "{params.python} -m vtao_lib.data.pipeline merge --config {params.config} --out {output}"
-        " {input.shards} > {log} 2>&1" + DONE
+        with_summary(
+            "{params.python} -m vtao_lib.data.pipeline merge --config {params.config} --out {output}"
+            " {input.shards} > {log} 2>&1"
+        )
 
 
 rule dataset_report:
@@ -79,7 +85,7 @@ rule dataset_report:
         nb=f"{RESULTS}/notebooks/01_dataset_{PROFILE}.ipynb",
         figures=DATASET_FIGURES,
     params:
-        figures_dir=f"{RESULTS}/figures",
+        figures_dir=lambda wc, output: str(Path(output.figures[0]).parent),
         papermill=PAPERMILL,
         config=RESOLVED,
         settings=fingerprint("seed", "dataset", "env", "bottles"),
@@ -93,6 +99,8 @@ rule dataset_report:
         mem_mb=4000,
         runtime=30,
     shell:
-        "{params.papermill} {input.nb} {output.nb} -p config_path {params.config}"
-        " -p dataset_path {input.dataset} -p raw_root {params.raw_root} -p figures_dir {params.figures_dir}"
-        " > {log} 2>&1" + DONE
+        with_summary(
+            "{params.papermill} {input.nb} {output.nb} -p config_path {params.config}"
+            " -p dataset_path {input.dataset} -p raw_root {params.raw_root} -p figures_dir {params.figures_dir}"
+            " > {log} 2>&1"
+        )

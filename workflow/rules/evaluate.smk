@@ -26,5 +26,7 @@ rule evaluate:
         mem_mb=4000,
         runtime=120,
     shell:
-        "{params.python} -m vtao_lib.eval.protocol --config {params.config} --variant {wildcards.method:q}"
-        " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output.csv:q} > {log:q} 2>&1" + DONE
+        with_summary(
+            "{params.python} -m vtao_lib.eval.protocol --config {params.config} --variant {wildcards.method:q}"
+            " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output.csv:q} > {log:q} 2>&1"
+        )

@@ -24,8 +24,10 @@ rule pretrain:
         mem_mb=6000,
         runtime=240,
     shell:
-        "{params.python} -m vtao_lib.pretrain --config {params.config} --variant {wildcards.variant}"
-        " --dataset {input.dataset} --out {params.out} > {log} 2>&1" + DONE
+        with_summary(
+            "{params.python} -m vtao_lib.pretrain --config {params.config} --variant {wildcards.variant}"
+            " --dataset {input.dataset} --out {params.out} > {log} 2>&1"
+        )
 
 
 for _variant in PRETRAINED:
@@ -46,7 +48,7 @@ for _variant in PRETRAINED:
             settings=fingerprint("seed", "pretrain", "dataset.processing"),
             variant=_variant,
             run_dir=lambda wc, input: str(Path(input.metadata).parent),
-            figures_dir=f"{RESULTS}/figures",
+            figures_dir=lambda wc, output: str(Path(output.figures[0]).parent),
         log:
             f"logs/pretrain_report_{PROFILE}_{_variant}.log",
         benchmark:
@@ -56,6 +58,8 @@ for _variant in PRETRAINED:
             mem_mb=4000,
             runtime=20,
         shell:
-            "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
-            " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
-            " -p figures_dir {params.figures_dir} > {log} 2>&1" + DONE
+            with_summary(
+                "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
+                " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
+                " -p figures_dir {params.figures_dir} > {log} 2>&1"
+            )

@@ -14,10 +14,10 @@ rule report:
         main=f"{RESULTS}/tables/main.md",
         ablation=f"{RESULTS}/tables/ablation.md",
     params:
-        figures_dir=f"{RESULTS}/figures",
-        eval_dir=f"{RESULTS}/eval",
-        tables=f"{RESULTS}/tables",
-        notebooks=f"{RESULTS}/notebooks",
+        figures_dir=lambda wc, output: str(Path(output.nb).parents[1] / "figures"),  # the report's own PNGs
+        eval_dir=lambda wc, input: str(Path(input.evals[0]).parents[1]),
+        tables=lambda wc, output: str(Path(output.main).parent),
+        notebooks=lambda wc, output: str(Path(output.nb).parent),
         papermill=PAPERMILL,
         python=PYTHON,
         config=RESOLVED,
@@ -34,8 +34,10 @@ rule report:
         mem_mb=4000,
         runtime=30,
     shell:
-        "({params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p eval_dir {params.eval_dir}"
-        " -p rl_dir {params.rl_dir} -p figures_dir {params.figures_dir} -p tables_dir {params.tables}"
-        " -y '{{methods: {params.methods}, aliases: {params.aliases}}}'"
-        " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir {params.notebooks}"
-        " --output {params.html_name}) > {log} 2>&1" + DONE
+        with_summary(
+            "({params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p eval_dir {params.eval_dir}"
+            " -p rl_dir {params.rl_dir} -p figures_dir {params.figures_dir} -p tables_dir {params.tables}"
+            " -y '{{methods: {params.methods}, aliases: {params.aliases}}}'"
+            " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir {params.notebooks}"
+            " --output {params.html_name}) > {log} 2>&1"
+        )

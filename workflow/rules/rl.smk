@@ -25,8 +25,10 @@ rule rl_stage1:
         mem_mb=4000,
         runtime=240,
     shell:
-        "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
-        " --seed {wildcards.seed} --stage 1 --out {params.out:q} {params.encoder} > {log:q} 2>&1" + DONE
+        with_summary(
+            "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
+            " --seed {wildcards.seed} --stage 1 --out {params.out:q} {params.encoder} > {log:q} 2>&1"
+        )
 
 
 rule rl_stage2:
@@ -54,9 +56,11 @@ rule rl_stage2:
         mem_mb=4000,
         runtime=480,
     shell:
-        "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
-        " --seed {wildcards.seed} --stage 2 --out {params.out:q} --init {input.init:q} {params.encoder}"
-        " > {log:q} 2>&1" + DONE
+        with_summary(
+            "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
+            " --seed {wildcards.seed} --stage 2 --out {params.out:q} --init {input.init:q} {params.encoder}"
+            " > {log:q} 2>&1"
+        )
 
 
 rule rl_report:
@@ -69,7 +73,7 @@ rule rl_report:
         nb=f"{RESULTS}/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb",
         curves=f"{RESULTS}/figures/rl_{{method}}_{{seed}}_curves.png",
     params:
-        figures_dir=f"{RESULTS}/figures",
+        figures_dir=lambda wc, output: str(Path(output.curves).parent),
         papermill=PAPERMILL,
         config=RESOLVED,
         settings=fingerprint("seed", "env", "bottles", "rl"),
@@ -87,6 +91,8 @@ rule rl_report:
         mem_mb=4000,
         runtime=30,
     shell:
-        "{params.papermill} {input.nb} {output.nb:q} -p variant {wildcards.method:q} -p seed {wildcards.seed}"
-        " -p config_path {params.config} -p run_dir {params.run_dir:q} -p encoder_path '{params.encoder}'"
-        " -p figures_dir {params.figures_dir} > {log:q} 2>&1" + DONE
+        with_summary(
+            "{params.papermill} {input.nb} {output.nb:q} -p variant {wildcards.method:q} -p seed {wildcards.seed}"
+            " -p config_path {params.config} -p run_dir {params.run_dir:q} -p encoder_path '{params.encoder}'"
+            " -p figures_dir {params.figures_dir} > {log:q} 2>&1"
+        )

@@ -12,7 +12,7 @@ rule task:
         ego=f"{RESULTS}/figures/ego_views.png",
         rewards=f"{RESULTS}/figures/task_rewards.png",
     params:
-        figures_dir=f"{RESULTS}/figures",
+        figures_dir=lambda wc, output: str(Path(output.bottles).parent),
         papermill=PAPERMILL,
         config=RESOLVED,
         settings=fingerprint("env", "bottles", "task_figures"),
@@ -26,5 +26,7 @@ rule task:
         mem_mb=2000,
         runtime=20,
     shell:
-        "{params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p image_size {params.image_size}"
-        " -p figures_dir {params.figures_dir} > {log} 2>&1" + DONE
+        with_summary(
+            "{params.papermill} {input.nb} {output.nb} -p config_path {params.config} -p image_size {params.image_size}"
+            " -p figures_dir {params.figures_dir} > {log} 2>&1"
+        )
