@@ -27,7 +27,6 @@ CLI: ``python -m vtao_lib.pretrain --config CFG --variant NAME --dataset PATH --
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -44,6 +43,7 @@ from torch.utils.data import DataLoader, Subset
 from tqdm import tqdm
 
 from vtao_lib.atomic import write_atomic
+from vtao_lib.cli import method_parser
 from vtao_lib.config import (
     Config,
     load_config,
@@ -141,14 +141,20 @@ def check_finite_loss(loss: Tensor, batch: dict, where: str) -> None:
         )
 
 
+def batch_losses(model: VTAOModel, loader: DataLoader, generator: torch.Generator, device, where: str):
+    """(batch, loss, terms) of each batch of ``loader``, masks from ``generator``; non-finite losses fail."""
+    for batch in loader:
+        batch = to_device(batch, device)
+        loss, terms, _, _ = model(batch, generator)
+        check_finite_loss(loss, batch, f"{model.variant.name} {where}")
+        yield batch, loss, terms
+
+
 def train_epoch(model, optimizer, loader, generator, device, bar: tqdm) -> dict[str, float]:
     """One pass over ``loader`` with AdamW steps; the epoch's mean losses."""
     model.train()
     meter = LossMeter()
-    for batch in loader:
-        batch = to_device(batch, device)
-        loss, terms, _, _ = model(batch, generator)
-        check_finite_loss(loss, batch, f"{model.variant.name} training")
+    for batch, loss, terms in batch_losses(model, loader, generator, device, "training"):
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
@@ -164,10 +170,7 @@ def validate(model: VTAOModel, loader: DataLoader, generator: torch.Generator, d
     """The mean losses over ``loader`` without training (masks from ``generator``)."""
     model.eval()
     meter = LossMeter()
-    for batch in loader:
-        batch = to_device(batch, device)
-        loss, terms, _, _ = model(batch, generator)
-        check_finite_loss(loss, batch, f"{model.variant.name} validation")
+    for batch, loss, terms in batch_losses(model, loader, generator, device, "validation"):
         meter.add(loss, terms, len(batch["tactile"]))
     return meter.means()
 
@@ -359,11 +362,7 @@ def finish(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--config", type=Path, required=True)
-    parser.add_argument("--variant", required=True)
+    parser = method_parser(__doc__, seed=False)
     parser.add_argument("--dataset", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)

@@ -19,7 +19,6 @@ subfolder of body and cap meshes per bottle), split "user", ids after the proced
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import time
@@ -30,6 +29,7 @@ import torch
 
 from vtao_lib.assets.bottles import Bottle, load_bottle_folder
 from vtao_lib.atomic import write_atomic
+from vtao_lib.cli import method_parser
 from vtao_lib.config import Config, load_config, with_substeps_scaled
 from vtao_lib.eval.stats import EPISODE_COLUMNS
 from vtao_lib.experiments import get_variant
@@ -148,12 +148,7 @@ def write_rows(rows: list[dict], path: str | Path, cfg: Config | None = None) ->
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--config", type=Path, required=True)
-    parser.add_argument("--variant", required=True)
-    parser.add_argument("--seed", type=int, required=True)
+    parser = method_parser(__doc__, seed=True)
     parser.add_argument("--policy", type=Path, required=True, help="the final PPO zip of the evaluated stage")
     parser.add_argument("--encoder", type=Path, default=None)
     parser.add_argument("--out", type=Path, required=True)

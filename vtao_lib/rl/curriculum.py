@@ -27,7 +27,6 @@ CLI: ``python -m vtao_lib.rl.curriculum --config CFG --variant NAME --seed S --s
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import sys
 import time
@@ -40,6 +39,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 
+from vtao_lib.cli import method_parser
 from vtao_lib.config import Config, load_config, to_dict
 from vtao_lib.experiments import get_variant
 from vtao_lib.models.encoder import FrozenEncoder, resolve_device
@@ -47,6 +47,7 @@ from vtao_lib.provenance import provenance
 from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
 from vtao_lib.rl.policies import open_encoder, policy_spec
+from vtao_lib.rl.ppo_settings import ppo_settings
 from vtao_lib.rl.stage_checkpoint import (
     CHECKPOINTS,
     STATE,
@@ -114,17 +115,10 @@ def make_policy_env(
 
 def new_ppo(cfg: Config, variant_name: str, venv: VecEnv, seed: int, device, tensorboard: Path) -> PPO:
     """A fresh PPO with the rl settings of ``cfg`` and the method's policy."""
-    rl = cfg.rl
     return PPO(
         "MultiInputPolicy",
         venv,
-        n_steps=rl.n_steps,
-        batch_size=rl.batch_size,
-        n_epochs=rl.n_epochs,
-        learning_rate=rl.learning_rate,
-        gamma=rl.gamma,
-        gae_lambda=rl.gae_lambda,
-        clip_range=rl.clip_range,
+        **ppo_settings(cfg.rl),
         policy_kwargs=policy_spec(variant_name, cfg)[2],
         tensorboard_log=str(tensorboard),
         seed=1000 * seed,
@@ -314,12 +308,7 @@ def write_metadata(cfg: Config, variant: str, seed: int, out: Path, encoder_path
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--config", type=Path, required=True)
-    parser.add_argument("--variant", required=True)
-    parser.add_argument("--seed", type=int, required=True)
+    parser = method_parser(__doc__, seed=True)
     parser.add_argument("--stage", type=int, choices=(1, 2), required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--encoder", type=Path, default=None, help="encoder.pt of a pre-trained method")

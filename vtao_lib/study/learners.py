@@ -13,6 +13,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from vtao_lib.config import Config, LearnabilityConfig
+from vtao_lib.rl.ppo_settings import ppo_settings
 from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.study.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
@@ -68,37 +69,19 @@ def make_vec_env(
 
 def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorithm:
     """The config's learner (``lc.algorithm``: PPO or SAC) with its learnability settings."""
-    common = {
-        "learning_rate": lc.learning_rate,
-        "gamma": lc.gamma,
-        "seed": seed,
-        "device": "cpu",
-        "verbose": 0,
-    }
+    common = {"seed": seed, "device": "cpu", "verbose": 0}
     if lc.algorithm == "sac":
         policy = AsymmetricSACPolicy if lc.asymmetric_critic else "MultiInputPolicy"
+        sac = {
+            key: getattr(lc, key) for key in ("buffer_size", "learning_starts", "batch_size", "learning_rate")
+        }
         return SAC(
-            policy,
-            venv,
-            buffer_size=lc.buffer_size,
-            learning_starts=lc.learning_starts,
-            batch_size=lc.batch_size,
-            policy_kwargs={"net_arch": list(lc.net_arch)},
-            **common,
+            policy, venv, gamma=lc.gamma, policy_kwargs={"net_arch": list(lc.net_arch)}, **sac, **common
         )
     policy = AsymmetricActorCriticPolicy if lc.asymmetric_critic else "MultiInputPolicy"
     kwargs = {"net_arch": list(lc.net_arch), "log_std_init": lc.log_std_init}
     return PPO(
-        policy,
-        venv,
-        n_steps=lc.n_steps,
-        batch_size=lc.batch_size,
-        n_epochs=lc.n_epochs,
-        gae_lambda=lc.gae_lambda,
-        clip_range=lc.clip_range,
-        target_kl=lc.target_kl or None,
-        policy_kwargs=kwargs,
-        **common,
+        policy, venv, **ppo_settings(lc), target_kl=lc.target_kl or None, policy_kwargs=kwargs, **common
     )
 
 
