@@ -20,12 +20,13 @@ from vtao_lib.assets.bottles import Bottle
 from vtao_lib.assets.hand_model import JOINT_NAMES
 from vtao_lib.assets.hand_urdf import write_hand_urdf
 from vtao_lib.sim.backend import TABLE_HALF_EXTENTS
+from vtao_lib.sim.camera import FAR, NEAR
+from vtao_lib.sim.pybullet.hand import joint_info_index
 from vtao_lib.sim.pybullet.render import render_rgb
 
 SKIN_RGBA = (0.88, 0.68, 0.56, 1.0)
 TABLE_RGBA = (0.55, 0.45, 0.35, 1.0)  # as in the RL scene
 
-NEAR, FAR = 0.05, 2.0  # m, clipping planes
 
 
 def intrinsics(width: int, height: int, vertical_fov_deg: float) -> np.ndarray:
@@ -85,10 +86,10 @@ class CaptureScene:
 
     def _joint_indices(self, body: int) -> list[int]:
         """PyBullet joint index of each of the 24 JOINT_NAMES."""
-        names = {}
-        for j in range(p.getNumJoints(body, physicsClientId=self.client)):
-            name = p.getJointInfo(body, j, physicsClientId=self.client)[1].decode()
-            names[name[3:] if name[2] == "_" else name] = j
+        names = {
+            name[3:] if name[2] == "_" else name: j
+            for name, j in joint_info_index(body, self.client, 1).items()
+        }  # without the side prefix
         return [names[n] for n in JOINT_NAMES]
 
     def set_capsule_hands(self, lengths: list[np.ndarray], radii: np.ndarray) -> None:

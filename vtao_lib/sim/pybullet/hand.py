@@ -26,20 +26,23 @@ if TYPE_CHECKING:
     from vtao_lib.sim.pybullet.scene import BottleCapScene
 
 
+def joint_info_index(body: int, client: int, field: int) -> dict[str, int]:
+    """{name: joint index} of a body's joints, the name being ``getJointInfo`` field ``field`` (1: the
+    joint's name, 12: its child link's)."""
+    return {
+        p.getJointInfo(body, j, physicsClientId=client)[field].decode(): j
+        for j in range(p.getNumJoints(body, physicsClientId=client))
+    }
+
+
 class Hand:
     """Joint bookkeeping and motors of one hand in a scene."""
 
     def __init__(self, body: int, side: str, scene: BottleCapScene):
         self.body, self.side, self.scene, self.client = body, side, scene, scene.client
         prefix = SIDE_PREFIX[side]
-        index = {
-            p.getJointInfo(body, j, physicsClientId=self.client)[1].decode(): j
-            for j in range(p.getNumJoints(body, physicsClientId=self.client))
-        }
-        links = {
-            p.getJointInfo(body, j, physicsClientId=self.client)[12].decode(): j
-            for j in range(p.getNumJoints(body, physicsClientId=self.client))
-        }
+        index = joint_info_index(body, self.client, 1)
+        links = joint_info_index(body, self.client, 12)
         self.joints = np.array([index[prefix + n] for n in JOINT_NAMES])  # [24] PyBullet joint indices
         floating = (prefix + BASE_JOINT_NAMES[0]) in index
         self.base_joints = np.array([index[prefix + n] for n in BASE_JOINT_NAMES] if floating else [], int)
