@@ -108,10 +108,10 @@ learnability:
   eval_every: 30000
   buffer_size: 300000
   learning_starts: 5000
-  demo_episodes: 0             # > 0: PPO starts cloned from the scripted gait (rl/demonstrations.py)
+  demo_episodes: 0             # > 0: PPO starts cloned from the scripted gait (study/demonstrations.py)
   demo_epochs: 50
-  residual_scale: 0.0          # > 0: a residual policy on the scripted gait (rl/residual.py)
-  critic_warmup_steps: 0       # PPO: env steps whose updates train only the critic (rl/critic_warmup.py)
+  residual_scale: 0.0          # > 0: a residual policy on the scripted gait (study/residual.py)
+  critic_warmup_steps: 0       # PPO: env steps whose updates train only the critic (study/critic_warmup.py)
   target_kl: 0.0               # PPO: stop an update's epochs beyond this KL; 0: no limit (SB3's None)
 
 task_figures:
