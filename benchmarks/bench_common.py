@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -45,3 +47,32 @@ def stdout_for_json_only() -> Iterator[None]:
         sys.stdout.flush()
         os.dup2(json_fd, 1)
         os.close(json_fd)
+
+
+def verdict(targets: dict[str, dict], started: float) -> dict:
+    """The closing keys of a benchmark's JSON: every target met or not, the load beside it (this machine is
+    shared) and the wall time since ``started`` (``time.perf_counter``)."""
+    return {
+        "all_met": all(t["met"] for t in targets.values()),
+        "load_average_after": [round(x, 2) for x in os.getloadavg()],
+        "wall_s": round(time.perf_counter() - started, 1),
+    }
+
+
+def counted_main(
+    doc: str, run: Callable[[str, int], dict], count: str, default: int, help: str, argv: list[str] | None
+) -> int:
+    """A benchmark's command line: ``--config``, a positive count ``--<count>`` and ``--out``; the JSON of
+    ``run(config, count)`` on stdout alone (and in ``--out``)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--config", default="config/default.yaml", help="YAML profile (default: %(default)s)")
+    parser.add_argument(f"--{count}", type=int, default=default, help=help)
+    parser.add_argument("--out", type=Path, default=None, help="also write the JSON here (atomically)")
+    args = parser.parse_args(argv)
+    value = getattr(args, count)
+    if value < 1:
+        parser.error(f"--{count}: expected a positive number, got {value}")
+    with stdout_for_json_only():
+        result = run(args.config, value)
+    emit_json(result, args.out)
+    return 0

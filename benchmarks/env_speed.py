@@ -31,7 +31,6 @@ Usage: ``python benchmarks/env_speed.py [--config config/default.yaml] [--steps 
 
 from __future__ import annotations
 
-import argparse
 import functools
 import importlib.metadata
 import os
@@ -39,10 +38,9 @@ import platform
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
-from bench_common import check_target, emit_json, stdout_for_json_only
+from bench_common import check_target, counted_main
 
 REPEATS = 3
 RGB_SIZES = (64, 96, 224)
@@ -302,17 +300,7 @@ def run(config_path: str, steps: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="config/default.yaml", help="YAML profile (default: %(default)s)")
-    parser.add_argument("--steps", type=int, default=600, help="control steps per measurement")
-    parser.add_argument("--out", type=Path, default=None, help="also write the JSON here (atomically)")
-    args = parser.parse_args(argv)
-    if args.steps < 1:
-        parser.error(f"--steps: expected a positive number, got {args.steps}")
-    with stdout_for_json_only():
-        result = run(args.config, args.steps)
-    emit_json(result, args.out)
-    return 0
+    return counted_main(__doc__, run, "steps", 600, "control steps per measurement", argv)
 
 
 if __name__ == "__main__":

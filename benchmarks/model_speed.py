@@ -31,7 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import torch
-from bench_common import check_target, emit_json  # noqa: E402
+from bench_common import check_target, emit_json, verdict  # noqa: E402
 from torch.utils.flop_counter import FlopCounterMode
 
 from vtao_lib.config import load_config
@@ -174,9 +174,7 @@ def run(variant: str, threads: list[int], repeats: int) -> dict:
         "machine": machine,
         "profiles": profiles,
         "targets": targets,
-        "all_met": all(t["met"] for t in targets.values()),
-        "load_average_after": [round(x, 2) for x in os.getloadavg()],
-        "wall_s": round(time.perf_counter() - started, 1),
+        **verdict(targets, started),
     }
 
 

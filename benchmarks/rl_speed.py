@@ -21,9 +21,7 @@ Usage: ``python benchmarks/rl_speed.py [--config config/default.yaml] [--iterati
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import os
 import statistics
 import sys
 import tempfile
@@ -33,7 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import torch  # noqa: E402
-from bench_common import check_target, emit_json, stdout_for_json_only  # noqa: E402
+from bench_common import check_target, counted_main, verdict  # noqa: E402
 from env_speed import machine_info  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
@@ -148,24 +146,12 @@ def run(config_path: str, iterations: int) -> dict:
         "cases": cases,
         "two_worker_ratio": {v: round(r, 4) for v, r in ratios.items()},
         "targets": targets,
-        "all_met": all(t["met"] for t in targets.values()),
-        "load_average_after": [round(x, 2) for x in os.getloadavg()],
-        "wall_s": round(time.perf_counter() - started, 1),
+        **verdict(targets, started),
     }
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="config/default.yaml", help="YAML profile (default: %(default)s)")
-    parser.add_argument("--iterations", type=int, default=2, help="PPO iterations per timed run")
-    parser.add_argument("--out", type=Path, default=None, help="also write the JSON here (atomically)")
-    args = parser.parse_args(argv)
-    if args.iterations < 1:
-        parser.error(f"--iterations: expected a positive number, got {args.iterations}")
-    with stdout_for_json_only():
-        result = run(args.config, args.iterations)
-    emit_json(result, args.out)
-    return 0
+    return counted_main(__doc__, run, "iterations", 2, "PPO iterations per timed run", argv)
 
 
 if __name__ == "__main__":
