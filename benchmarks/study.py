@@ -297,6 +297,27 @@ class ArmRun:
         self.write_summary()
         return result
 
+    def unseen_check(self, model) -> dict:
+        """The final policy under the study's protocol on the unseen bottles (never trained on), written to
+        ``unseen.json``: honest and raw success, cap angle, the bottles turned honestly."""
+        unseen = list(self.cfg.bottles.unseen)
+        self.norm.training = False
+        summaries = evaluate_protocol(
+            model, self.norm, self.cfg, self.stage, unseen, self.episodes_per_bottle
+        )
+        honest = sorted({s["bottle"] for s in summaries if s["honest_success"]})
+        result = {
+            "timesteps": int(model.num_timesteps),
+            "episodes": len(summaries),
+            "honest_success": float(np.mean([s["honest_success"] for s in summaries])),
+            "success": float(np.mean([s["success"] for s in summaries])),
+            "cap_angle": float(np.mean([s["cap_angle"] for s in summaries])),
+            "bottles_honest": " ".join(str(b) for b in honest),
+        }
+        _write_text(self.dir / "unseen.json", json.dumps(result, indent=2))
+        self.write_summary()
+        return result
+
     def robustness_check(self, model, factor: int) -> dict:
         """The final policy under the study's protocol with the physics substeps multiplied by ``factor``,
         episode by episode against the normal physics: which share of its honest successes it keeps.
@@ -346,9 +367,9 @@ class ArmRun:
             "ladder": ladder(evals),
             "eval_episodes": len(self.cfg.bottles.seen) * self.episodes_per_bottle,
         }
-        stage2 = self.dir / "stage2_under_stage1.json"
-        if stage2.exists():
-            summary["stage2_under_stage1"] = json.loads(stage2.read_text())
+        for key, name in (("stage2_under_stage1", "stage2_under_stage1.json"), ("unseen", "unseen.json")):
+            if (self.dir / name).exists():
+                summary[key] = json.loads((self.dir / name).read_text())
         _write_text(self.dir / "summary.json", json.dumps(summary, indent=2, default=float))
 
 
@@ -371,6 +392,9 @@ def main() -> None:
     parser.add_argument("--out", default=str(ROOT / "results/benchmarks/learnability"))
     parser.add_argument("--artifacts", default=str(ROOT / "artifacts/study"))
     parser.add_argument(
+        "--unseen", action="store_true", help="also evaluate the final policy on the unseen bottles"
+    )
+    parser.add_argument(
         "--substeps-factor", type=int, default=0, help="> 1: also evaluate the final policy at N x substeps"
     )
     args = parser.parse_args()
@@ -390,6 +414,11 @@ def main() -> None:
         not stage2.exists() or json.loads(stage2.read_text())["timesteps"] != model.num_timesteps
     ):
         run.stage2_check(model)
+    unseen = run.dir / "unseen.json"
+    if args.unseen and (
+        not unseen.exists() or json.loads(unseen.read_text())["timesteps"] != model.num_timesteps
+    ):
+        print(json.dumps(run.unseen_check(model)), file=sys.stderr, flush=True)
     if args.substeps_factor > 1:
         print(json.dumps(run.robustness_check(model, args.substeps_factor)), file=sys.stderr, flush=True)
     print((run.dir / "summary.json").read_text())

@@ -145,7 +145,7 @@ def _run(config: Path, tmp_path: Path, steps: int, *extra: str) -> subprocess.Co
 )
 def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     config = _tiny_arm(tmp_path, base, **settings)
-    first = _run(config, tmp_path, 100)
+    first = _run(config, tmp_path, 100, "--unseen")
     summary = json.loads(first.stdout)
     run_dir = tmp_path / "runs" / config.stem / "0"
     evals = pd.read_csv(run_dir / "evals.csv")
@@ -154,6 +154,9 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     assert summary["backend"] == "mujoco"
     stage2 = summary["stage2_under_stage1"]
     assert stage2["episodes"] == 2 and 0.0 <= stage2["upright_share"] <= 1.0 and stage2["mean_steps"] <= 8
+    unseen = summary["unseen"]  # the 5 unseen bottles of the default profile, one episode each
+    assert unseen["episodes"] == 5 and unseen["timesteps"] == summary["timesteps"]
+    assert 0.0 <= unseen["honest_success"] <= unseen["success"] <= 1.0
     if "sac" in base:  # the replay command on the run's checkpoint
         strip = tmp_path / "strip.png"
         cmd = [
