@@ -28,7 +28,6 @@ SKIN_RGBA = (0.88, 0.68, 0.56, 1.0)
 TABLE_RGBA = (0.55, 0.45, 0.35, 1.0)  # as in the RL scene
 
 
-
 def intrinsics(width: int, height: int, vertical_fov_deg: float) -> np.ndarray:
     """(3, 3) pinhole matrix K of a camera with square pixels and the principal point at the centre."""
     fy = 0.5 * height / np.tan(np.radians(vertical_fov_deg) / 2.0)
