@@ -17,12 +17,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.config import Config, config_from_dict, load_config
 from vtao_lib.figures.rl import rollout_strip
-from vtao_lib.study.learners import EVAL_SEED, evaluate_protocol, make_vec_env, rollout_frames
+from vtao_lib.study.learners import EVAL_SEED, evaluate_protocol, load_learner, make_vec_env, rollout_frames
 
 
 def load_policy(path: Path, config: str | None):
@@ -38,10 +37,9 @@ def load_policy(path: Path, config: str | None):
         cfg = config_from_dict(json.loads((folder / "state.json").read_text())["identity"]["config"])
     else:
         raise SystemExit(f"replay: no state.json in {folder}; name the run's profile with --config")
-    algo = SAC if cfg.learnability.algorithm == "sac" else PPO
     norm = VecNormalize.load(str(folder / "vecnormalize.pkl"), make_vec_env(cfg, 1, 1, 0))
     norm.training = False
-    return algo.load(str(model_path), device="cpu"), norm, cfg
+    return load_learner(model_path, cfg.learnability), norm, cfg
 
 
 def replay(model, norm, cfg: Config, stage: int, episodes: int) -> list[dict]:

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import torch
-from stable_baselines3 import PPO, SAC
+from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -45,6 +45,7 @@ from vtao_lib.study.critic_warmup import CriticWarmup
 from vtao_lib.study.demonstrations import clone_into_ppo, record_gait
 from vtao_lib.study.learners import (
     evaluate_protocol,
+    load_learner,
     make_learner,
     make_vec_env,
     observation_keys,
@@ -200,8 +201,7 @@ class ArmRun:
         state = json.loads(state_path.read_text()) if state_path.exists() else None
         if state is not None and state["identity"] == json.loads(json.dumps(self.identity(), default=float)):
             self.norm = VecNormalize.load(str(self.ckpt / "vecnormalize.pkl"), venv)
-            algo = SAC if lc.algorithm == "sac" else PPO
-            model = algo.load(str(self.ckpt / "model.zip"), env=self.norm, device="cpu")
+            model = load_learner(self.ckpt / "model.zip", lc, self.norm)
             resumed = f"[resume] {self.arm}/{self.seed} at {state['timesteps']} steps"
             if lc.algorithm == "sac":
                 model.load_replay_buffer(str(self.ckpt / "replay_buffer.pkl"))
@@ -218,8 +218,7 @@ class ArmRun:
         (self.dir / "curve.csv").unlink(missing_ok=True)  # the rows of a run that never reached evaluation
         if self.stage == 2:  # the stage-1 policy, its normaliser's statistics, an empty replay buffer
             self.norm = VecNormalize.load(str(self.stage1_ckpt / "vecnormalize.pkl"), venv)
-            algo = SAC if lc.algorithm == "sac" else PPO
-            model = algo.load(str(self.stage1_ckpt / "model.zip"), env=self.norm, device="cpu")
+            model = load_learner(self.stage1_ckpt / "model.zip", lc, self.norm)
             model.num_timesteps = 0  # stage 2 counts its own steps
             return model
         self.norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)

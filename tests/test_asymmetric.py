@@ -72,3 +72,41 @@ def test_critic_only_inputs_move_the_value_and_never_the_action(algo):
         th.testing.assert_close(a, b)  # the policy never sees cap_state
         assert not th.allclose(value(_obs(-0.8)), value(_obs(0.8)))  # the critic does
     model.learn(16)  # and both train
+
+
+def test_a_checkpoint_loads_after_its_policy_module_moved(tmp_path):
+    """The zip pickles the policy class by module path; ``load_learner`` takes the class from the config,
+    so a checkpoint saved before a move of the code (here: a module path that no longer exists) loads."""
+    import base64
+    import zipfile
+
+    from vtao_lib.config import load_config
+    from vtao_lib.study.learners import load_learner
+
+    lc = load_config("config/study/asym_explained_ppo_mujoco.yaml").learnability
+    model = PPO(AsymmetricActorCriticPolicy, DummyVecEnv([_gym_env]), n_steps=8, batch_size=8, device="cpu")
+    model.save(tmp_path / "model.zip")
+    moved = tmp_path / "moved.zip"
+    with zipfile.ZipFile(tmp_path / "model.zip") as old, zipfile.ZipFile(moved, "w") as new:
+        for item in old.infolist():
+            data = old.read(item)
+            if item.filename == "data":
+                # the same length, so the pickle stays valid and names a module that does not exist
+                here, gone = b"vtao_lib.study.asymmetric", b"vtao_lib.gone_.asymmetric"
+                text = data.decode()
+                start = text.index('":serialized:": "', text.index('"policy_class"')) + len(
+                    '":serialized:": "'
+                )
+                end = text.index('"', start)
+                pickled = base64.b64decode(text[start:end])
+                assert here in pickled
+                data = (
+                    text[:start] + base64.b64encode(pickled.replace(here, gone)).decode() + text[end:]
+                ).encode()
+            new.writestr(item, data)
+    with pytest.raises(ModuleNotFoundError):
+        PPO.load(moved, device="cpu")
+    loaded = load_learner(moved, lc)
+    assert type(loaded.policy) is AsymmetricActorCriticPolicy
+    for a, b in zip(model.policy.parameters(), loaded.policy.parameters(), strict=True):
+        assert th.equal(a, b)

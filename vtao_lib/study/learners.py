@@ -6,6 +6,8 @@ methods: the paper's policies never see the object state (except the Base+Obj ba
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO, SAC
@@ -83,6 +85,14 @@ def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorit
     return PPO(
         policy, venv, **ppo_settings(lc), target_kl=lc.target_kl or None, policy_kwargs=kwargs, **common
     )
+
+
+def load_learner(path: str | Path, lc: LearnabilityConfig, env: VecEnv | None = None) -> BaseAlgorithm:
+    """A saved learner of the config's kind; its policy class is the config's, not the one pickled in the
+    zip (which names the module it lived in when saved: checkpoints outlive a move of the code)."""
+    algo, policy = (SAC, AsymmetricSACPolicy) if lc.algorithm == "sac" else (PPO, AsymmetricActorCriticPolicy)
+    custom = {"policy_class": policy} if lc.asymmetric_critic else None
+    return algo.load(str(path), env=env, device="cpu", custom_objects=custom)
 
 
 def policy_action(model: BaseAlgorithm, norm: VecNormalize, obs: dict[str, np.ndarray]) -> np.ndarray:
