@@ -131,15 +131,8 @@ def _atomic(write, path: Path, suffix: str) -> None:
 
 def make_figures(cfg, out: Path, figures: Path, evals: list, stage1: tuple, stage2: tuple) -> list[str]:
     """Training curves and a frame strip of each stage's final policy; returns the paths."""
-    honesty = cfg.env.honesty
-    limits = {
-        "success_angle": honesty.success_angle,
-        "min_explained_fraction": honesty.min_explained_fraction,
-        "max_penetration": honesty.max_penetration,
-        "max_contact_force": honesty.max_contact_force,
-    }
     curve = pd.read_csv(out / "curve.csv")
-    paths = [plot_training_curves(curve, evals, limits, figures / f"learnability_{cfg.name}.png")]
+    paths = [plot_training_curves(curve, evals, cfg.env.honesty, figures / f"learnability_{cfg.name}.png")]
     for stage, (model, norm) in enumerate((stage1, stage2), start=1):
         frames = rollout_frames(model, norm, cfg, stage, 8, 30_000)
         paths.append(rollout_strip(frames, figures / f"learnability_{cfg.name}_stage{stage}_frames.png"))

@@ -298,22 +298,17 @@ class ArmRun:
 
     def unseen_check(self, model) -> dict:
         """The final policy under the study's protocol on the unseen bottles (never trained on), written to
-        ``unseen.json``: honest and raw success, cap angle, the bottles turned honestly."""
+        ``unseen.json``: the columns of an evaluation row (``eval_row``) and the episode count."""
         unseen = list(self.cfg.bottles.unseen)
         self.norm.training = False
         summaries = evaluate_protocol(
             model, self.norm, self.cfg, self.stage, unseen, self.episodes_per_bottle
         )
-        honest = sorted({s["bottle"] for s in summaries if s["honest_success"]})
         result = {
-            "timesteps": int(model.num_timesteps),
+            **eval_row(summaries, int(model.num_timesteps), self.train_s / 60),
             "episodes": len(summaries),
-            "honest_success": float(np.mean([s["honest_success"] for s in summaries])),
-            "success": float(np.mean([s["success"] for s in summaries])),
-            "cap_angle": float(np.mean([s["cap_angle"] for s in summaries])),
-            "bottles_honest": " ".join(str(b) for b in honest),
         }
-        _write_text(self.dir / "unseen.json", json.dumps(result, indent=2))
+        _write_text(self.dir / "unseen.json", json.dumps(result, indent=2, default=float))
         self.write_summary()
         return result
 
@@ -372,6 +367,11 @@ class ArmRun:
         _write_text(self.dir / "summary.json", json.dumps(summary, indent=2, default=float))
 
 
+def _of_policy(path: Path, model) -> bool:
+    """Whether the check written to ``path`` is of this policy (its timesteps), so need not run again."""
+    return path.exists() and json.loads(path.read_text())["timesteps"] == model.num_timesteps
+
+
 def _write_text(path: Path, text: str) -> None:
     write_atomic(path, lambda f: f.write(text), binary=False)
 
@@ -408,16 +408,10 @@ def main() -> None:
             callback.append(CriticWarmup(run.cfg.learnability.critic_warmup_steps))
         model.learn(10**9, callback=callback, reset_num_timesteps=False, progress_bar=False)
         run.evaluate_and_checkpoint(model, model.num_timesteps)
-    stage2 = run.dir / "stage2_under_stage1.json"
-    if run.stage == 1 and (
-        not stage2.exists() or json.loads(stage2.read_text())["timesteps"] != model.num_timesteps
-    ):
+    if run.stage == 1 and not _of_policy(run.dir / "stage2_under_stage1.json", model):
         run.stage2_check(model)
-    unseen = run.dir / "unseen.json"
-    if args.unseen and (
-        not unseen.exists() or json.loads(unseen.read_text())["timesteps"] != model.num_timesteps
-    ):
-        print(json.dumps(run.unseen_check(model)), file=sys.stderr, flush=True)
+    if args.unseen and not _of_policy(run.dir / "unseen.json", model):
+        print(json.dumps(run.unseen_check(model), default=float), file=sys.stderr, flush=True)
     if args.substeps_factor > 1:
         print(json.dumps(run.robustness_check(model, args.substeps_factor)), file=sys.stderr, flush=True)
     print((run.dir / "summary.json").read_text())

@@ -1,4 +1,5 @@
-"""Pictures of a PPO run: training curves with their honesty figures, and a strip of the policy's frames."""
+"""The learnability study's training curves, with the honesty figures against their limits (frames of a
+policy: ``figures.rl.rollout_strip``)."""
 
 from __future__ import annotations
 
@@ -9,18 +10,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from vtao_lib.config import HonestyConfig
 from vtao_lib.figures import new_figure, save_png
 
 CURVES_PX = (1200, 900)
 
 
 def plot_training_curves(
-    curve: pd.DataFrame, evals: Sequence[dict], limits: dict, path: str | os.PathLike
+    curve: pd.DataFrame, evals: Sequence[dict], honesty: HonestyConfig, path: str | os.PathLike
 ) -> Path:
     """Four panels over environment steps, stages side by side: success (raw and honest, training moving
     average and deterministic evaluations), cap angle, explained fraction, penetration and contact force
-    against the honesty limits (``limits``: success_angle, min_explained_fraction, max_penetration,
-    max_contact_force)."""
+    against the honesty limits of ``honesty``."""
     fig = new_figure(CURVES_PX)
     axes = fig.subplots(2, 2, sharex=True).ravel()
     curve = curve.copy()
@@ -38,17 +39,17 @@ def plot_training_curves(
     ax.set_ylim(-0.02, 1.02)
     ax.set_ylabel("success rate")
     axes[1].plot(curve.step, curve.cap_angle, color="tab:orange", label="cap angle at episode end")
-    success = limits["success_angle"]
+    success = honesty.success_angle
     axes[1].axhline(success, color="k", lw=0.8, ls=":", label=f"success: {success:g} rad")
     axes[1].set_ylabel("rad")
     axes[2].plot(curve.step, curve.explained_fraction, color="tab:purple", label="explained fraction")
-    axes[2].axhline(limits["min_explained_fraction"], color="k", lw=0.8, ls=":", label="honesty limit")
+    axes[2].axhline(honesty.min_explained_fraction, color="k", lw=0.8, ls=":", label="honesty limit")
     axes[2].set_ylabel("fraction of rotation")
     ax = axes[3]
     ax.plot(curve.step, 1000 * curve.max_penetration, color="tab:red", label="max penetration (mm)")
     ax.plot(curve.step, curve.max_contact_force, color="tab:brown", label="max contact force (N)")
-    ax.axhline(1000 * limits["max_penetration"], color="tab:red", lw=0.8, ls=":")
-    ax.axhline(limits["max_contact_force"], color="tab:brown", lw=0.8, ls=":")
+    ax.axhline(1000 * honesty.max_penetration, color="tab:red", lw=0.8, ls=":")
+    ax.axhline(honesty.max_contact_force, color="tab:brown", lw=0.8, ls=":")
     for ax in axes:
         if offset:
             ax.axvline(offset, color="grey", lw=1.0, label="stage 1 | stage 2")
