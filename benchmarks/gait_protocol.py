@@ -19,9 +19,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np
 from bench_common import emit_json, stdout_for_json_only  # noqa: E402
 
-from vtao_lib.config import load_config
+from vtao_lib.config import Config, load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
-from vtao_lib.sim.scripted import backend_gait
+from vtao_lib.sim.scripted import GaitSettings, backend_gait
 from vtao_lib.study.learners import EVAL_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,14 +31,17 @@ SUMMARY_KEYS = (
 )  # fmt: skip
 
 
-def run(config: str, episodes_per_bottle: int) -> dict:
-    cfg = load_config(config)
-    seen = list(cfg.bottles.seen)
-    env = BimanualBottleCapEnv(stage=1, bottles=seen, obs_keys=("joint_pos",), config=cfg)
-    gait = backend_gait(cfg.env, env.episode_length)  # [T, 46]
+def gait_episodes(
+    cfg: Config, episodes_per_bottle: int, settings: GaitSettings | None = None, bottles: list | None = None
+) -> list[dict]:
+    """Summaries (``SUMMARY_KEYS``) of the gait's stage-1 episodes on ``bottles`` (default: the seen ones),
+    with ``settings`` (default: the backend's), at the study's reset seeds."""
+    bottles = list(cfg.bottles.seen) if bottles is None else bottles
+    env = BimanualBottleCapEnv(stage=1, bottles=bottles, obs_keys=("joint_pos",), config=cfg)
+    gait = backend_gait(cfg.env, env.episode_length, settings)  # [T, 46]
     episodes = []
     try:
-        for bottle in seen:
+        for bottle in bottles:
             for k in range(episodes_per_bottle):
                 env.reset(seed=EVAL_SEED + 100 * bottle + k, options={"bottle": bottle})
                 for action in gait:
@@ -48,6 +51,12 @@ def run(config: str, episodes_per_bottle: int) -> dict:
                 episodes.append({key: info["episode_summary"][key] for key in SUMMARY_KEYS})
     finally:
         env.close()
+    return episodes
+
+
+def run(config: str, episodes_per_bottle: int) -> dict:
+    cfg = load_config(config)
+    episodes = gait_episodes(cfg, episodes_per_bottle)
     return {
         "benchmark": "gait_protocol",
         "config": str(config),

@@ -1,13 +1,19 @@
-"""The residual policy on the gait: what reaches the env, and the phase the policy sees."""
+"""The residual policy on the gait and the gait-parameter policy: what reaches the env, and the phase the
+policy sees."""
+
+import dataclasses
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
 from gymnasium import spaces
 
-from vtao_lib.config import load_config
-from vtao_lib.sim.scripted import backend_gait
-from vtao_lib.study.residual import PHASE_KEY, GaitResidual
+from vtao_lib.config import ConfigError, load_config
+from vtao_lib.sim.scripted import GAITS, RIGHT, backend_gait, twist_gait
+from vtao_lib.study.gait_parameters import GaitParameters
+from vtao_lib.study.residual import PHASE_KEY, GaitResidual, learner_gait
 
 
 class RecordingEnv(gym.Env):
@@ -31,7 +37,7 @@ class RecordingEnv(gym.Env):
 def test_the_env_gets_the_gait_plus_the_scaled_residual_clipped_and_the_policy_sees_the_phase():
     env_cfg = load_config("config/study/baseline_mujoco.yaml").env  # MuJoCo gait: 0.6 s = 9 steps at 15 Hz
     inner = RecordingEnv()
-    env = GaitResidual(inner, env_cfg, scale=0.5)
+    env = GaitResidual(inner, env_cfg, GAITS["mujoco"], scale=0.5)
     obs, _ = env.reset()
     assert obs[PHASE_KEY] == pytest.approx([0.0, 1.0, 0.0])
     gait = backend_gait(env_cfg, 20)  # [20, 46]
@@ -44,3 +50,51 @@ def test_the_env_gets_the_gait_plus_the_scaled_residual_clipped_and_the_policy_s
     env.step(np.zeros(46))
     assert np.allclose(inner.actions[9], gait[9])  # a zero residual is the gait itself
     assert obs[PHASE_KEY].dtype == np.float32 and PHASE_KEY in env.observation_space.spaces
+
+
+def test_gait_parameters_play_the_gait_with_the_press_and_amplitude_the_action_chooses():
+    cfg = load_config("config/study/baseline_mujoco.yaml")
+    lc = dataclasses.replace(
+        cfg.learnability, gait_parameters=True, gait_press_range=[0.1, 0.5], gait_amplitude_range=[-0.6, -0.2]
+    )
+    inner = RecordingEnv()
+    env = GaitParameters(inner, cfg.env, GAITS["mujoco"], lc)
+    assert env.action_space.shape == (2,)
+    env.reset()
+    env.step(np.array([0.0, 0.0]))  # the midpoints: press 0.3, amplitude -0.4
+    env.step(np.array([1.0, -1.0]))  # press 0.5, amplitude -0.6
+    env.step(np.array([3.0, -3.0]))  # clipped to the same
+    period = 9  # 0.6 s at 15 Hz
+    assert np.allclose(inner.actions[0], twist_gait(20, period, press=0.3, amplitude=-0.4)[0])
+    assert np.allclose(inner.actions[1], twist_gait(20, period, press=0.5, amplitude=-0.6)[1])
+    assert np.allclose(inner.actions[2], twist_gait(20, period, press=0.5, amplitude=-0.6)[2])
+    # step 1 of the 9-step cycle: the sweep at phase 1/9 is amplitude * (1 - 4/9); the pressing J2 is press
+    assert inner.actions[1][RIGHT["FFJ3"]] == pytest.approx(-0.6 * (1 - 4 / 9))
+    assert inner.actions[1][RIGHT["MFJ2"]] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    ("override", "named"),
+    [
+        ({"gait_parameters": True, "residual_scale": 0.5}, "learnability.gait_parameters"),
+        ({"gait_press_range": [0.5, 0.1]}, "learnability.gait_press_range"),
+        ({"gait_amplitude_range": [-0.5]}, "learnability.gait_amplitude_range"),
+    ],
+)
+def test_gait_parameter_settings_that_cannot_work_are_refused_with_the_key_named(tmp_path, override, named):
+    path = tmp_path / "arm.yaml"
+    inherit = Path("config/study/baseline_mujoco.yaml").resolve()
+    path.write_text(yaml.safe_dump({"inherit": str(inherit), "learnability": override}))
+    with pytest.raises(ConfigError, match=named):
+        load_config(path)
+
+
+def test_the_learners_gait_cycle_follows_gait_period_s():
+    cfg = load_config("config/study/baseline_mujoco.yaml")
+    faster = dataclasses.replace(cfg, learnability=dataclasses.replace(cfg.learnability, gait_period_s=0.4))
+    env = GaitResidual(RecordingEnv(), cfg.env, learner_gait(faster), scale=0.5)
+    env.reset()
+    for _ in range(6):  # 0.4 s at 15 Hz
+        obs, *_ = env.step(np.zeros(46))
+    assert obs[PHASE_KEY] == pytest.approx([0.0, 1.0, 6 / 20], abs=1e-6)
+    assert learner_gait(cfg) == GAITS["mujoco"]  # 0: the backend's own

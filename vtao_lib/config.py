@@ -198,6 +198,12 @@ class LearnabilityConfig:
     demo_episodes: int = _f(lo=0, doc="PPO cloned from this many gait episodes' honest successes; 0: off")
     demo_epochs: int = _f(lo=1, doc="behaviour-cloning epochs over the demonstrations")
     residual_scale: float = _f(lo=0.0, hi=2.0, doc="> 0: a residual policy on the gait, actions scaled so")
+    gait_period_s: float = _f(
+        lo=0.0, doc="the gait's cycle (s) under a residual or gait-parameter policy; 0: the backend's"
+    )
+    gait_parameters: bool = _f(doc="the policy's action is the gait's press and amplitude (2 numbers)")
+    gait_press_range: list = _f(doc="[lo, hi] of the gait's press (J2 action) under gait_parameters")
+    gait_amplitude_range: list = _f(doc="[lo, hi] of the gait's sweep amplitude (J3 action)")
     critic_warmup_steps: int = _f(lo=0, doc="PPO: env steps whose updates train the critic only")
     target_kl: float = _f(lo=0.0, doc="PPO: an update stops its epochs beyond this KL; 0: no limit")
 
@@ -524,6 +530,21 @@ def _check_consistency(cfg: Config) -> None:
         if lc.algorithm != "ppo" and getattr(lc, key):
             raise ConfigError(
                 f"config key 'learnability.{key}': a PPO setting, got algorithm {lc.algorithm!r}"
+            )
+    if lc.gait_parameters and lc.residual_scale > 0:
+        raise ConfigError(
+            "config key 'learnability.gait_parameters': expected residual_scale 0 with it (one or the other "
+            f"action space), got residual_scale {lc.residual_scale}"
+        )
+    for key in ("gait_press_range", "gait_amplitude_range"):
+        value = getattr(lc, key)
+        if (
+            len(value) != 2
+            or not all(isinstance(v, (int, float)) for v in value)
+            or not -1 <= value[0] < value[1] <= 1
+        ):
+            raise ConfigError(
+                f"config key 'learnability.{key}': expected [lo, hi] with -1 <= lo < hi <= 1, got {value!r}"
             )
     cap, proc = cfg.dataset.capture, cfg.dataset.processing
     if cap.min_duration > cap.max_duration:

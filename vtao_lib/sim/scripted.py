@@ -54,9 +54,9 @@ def gait_period(control_hz: int, period_s: float = GAIT_PERIOD_S) -> int:
     return max(round(period_s * control_hz), 2)
 
 
-def backend_gait(env_cfg: EnvConfig, steps: int) -> np.ndarray:
-    """[steps, 46] actions of the twist gait with the settings of the config's backend."""
-    gait = GAITS[env_cfg.backend]
+def backend_gait(env_cfg: EnvConfig, steps: int, settings: GaitSettings | None = None) -> np.ndarray:
+    """[steps, 46] actions of the twist gait with ``settings`` (default: those of the config's backend)."""
+    gait = settings or GAITS[env_cfg.backend]
     period = gait_period(env_cfg.physics.control_hz, gait.period_s)
     return twist_gait(steps, period, press=gait.press, amplitude=gait.amplitude)
 
@@ -66,16 +66,28 @@ def twist_gait(
 ) -> np.ndarray:
     """[steps, 46] actions of the gait, ``period`` control steps a cycle; every other component stays 0
     (the pre-grasp pose)."""
+    return gait_rows(np.arange(steps), steps, period, press, amplitude, approach)
+
+
+def gait_rows(
+    t: np.ndarray,
+    steps: int,
+    period: int,
+    press: float | np.ndarray = 1.0,
+    amplitude: float | np.ndarray = 1.0,
+    approach: float = -0.8,
+) -> np.ndarray:
+    """[n, 46] actions of the gait at control steps ``t`` [n] of a ``steps``-step episode; ``press`` and
+    ``amplitude`` are scalars or one value per step [n]."""
     if period < 2:
         raise ValueError(f"period: expected at least 2 control steps, got {period}")
-    t = np.arange(steps)
-    phase = (t % period) / period  # [steps] in [0, 1)
+    phase = (t % period) / period  # [n] in [0, 1)
     forward = phase < 0.5
     sweep = np.where(forward, amplitude - 4 * amplitude * phase, -amplitude + 4 * amplitude * (phase - 0.5))
-    actions = np.zeros((steps, ACTION_DIM))
+    actions = np.zeros((len(t), ACTION_DIM))
     actions[:, [RIGHT[j] for j in PRESSING_FINGERS]] = np.where(forward, press, -0.6)[:, None]
     actions[:, [RIGHT[j] for j in SWEEPING_FINGERS]] = sweep[:, None]
-    ramp = np.minimum((t + 1) / max(steps // 3, 1), 1.0)  # [steps] 0 -> 1 over the first third
+    ramp = np.minimum((t + 1) / max(steps // 3, 1), 1.0)  # [n] 0 -> 1 over the first third
     actions[:, LEFT_BASE_Y] = approach * ramp
     actions[:, [LEFT[j] for j in LEFT_CLOSING]] = 0.6 * ramp[:, None]
     return actions

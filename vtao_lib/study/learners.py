@@ -19,7 +19,8 @@ from vtao_lib.rl.ppo_settings import ppo_settings
 from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.study.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
-from vtao_lib.study.residual import GaitResidual
+from vtao_lib.study.gait_parameters import GaitParameters
+from vtao_lib.study.residual import GaitResidual, learner_gait
 
 PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
 
@@ -36,7 +37,8 @@ def learner_env(
     cfg: Config, stage: int, bottles="seen", training_signal: bool = False, extra_obs_keys=(), **kwargs
 ) -> gym.Env:
     """One env as the learner sees it: its observation keys (and ``extra_obs_keys``, e.g. for a figure), and
-    the gait under a residual policy when ``learnability.residual_scale`` > 0 (``study/residual.py``)."""
+    the gait under a residual policy when ``learnability.residual_scale`` > 0 (``study/residual.py``), or
+    the gait's settings as the action with ``learnability.gait_parameters`` (``study/gait_parameters.py``)."""
     env = BimanualBottleCapEnv(
         stage=stage,
         bottles=bottles,
@@ -45,8 +47,10 @@ def learner_env(
         training_signal=training_signal,
         **kwargs,
     )
-    scale = cfg.learnability.residual_scale
-    return GaitResidual(env, cfg.env, scale) if scale > 0 else env
+    lc = cfg.learnability
+    if lc.gait_parameters:
+        return GaitParameters(env, cfg.env, learner_gait(cfg), lc)
+    return GaitResidual(env, cfg.env, learner_gait(cfg), lc.residual_scale) if lc.residual_scale > 0 else env
 
 
 def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: bool):

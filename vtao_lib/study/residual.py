@@ -10,25 +10,32 @@ are learned from scratch (README "Learnability study").
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from vtao_lib.config import EnvConfig
-from vtao_lib.sim.scripted import GAITS, backend_gait, gait_period
+from vtao_lib.config import Config, EnvConfig
+from vtao_lib.sim.scripted import GAITS, GaitSettings, backend_gait, gait_period
 
 PHASE_KEY = "gait_phase"  # [3]: sin and cos of the gait cycle's phase, the share of the episode elapsed
 
 
-class GaitResidual(gym.Wrapper):
-    """Adds the gait to the policy's scaled action and its phase (``PHASE_KEY``) to the observation."""
+def learner_gait(cfg: Config) -> GaitSettings:
+    """The backend's gait, with the cycle of ``learnability.gait_period_s`` when that is set (> 0)."""
+    gait = GAITS[cfg.env.backend]
+    period_s = cfg.learnability.gait_period_s
+    return dataclasses.replace(gait, period_s=period_s) if period_s > 0 else gait
 
-    def __init__(self, env: gym.Env, env_cfg: EnvConfig, scale: float):
+
+class GaitClock(gym.Wrapper):
+    """Counts the episode's control steps and adds the gait's phase (``PHASE_KEY``) to the observation."""
+
+    def __init__(self, env: gym.Env, env_cfg: EnvConfig, gait: GaitSettings):
         super().__init__(env)
         self.length = env.unwrapped.episode_length
-        self.gait = backend_gait(env_cfg, self.length)  # [T, 46]
-        self.period = gait_period(env_cfg.physics.control_hz, GAITS[env_cfg.backend].period_s)
-        self.scale = scale
+        self.period = gait_period(env_cfg.physics.control_hz, gait.period_s)
         self.observation_space = spaces.Dict(
             {**env.observation_space.spaces, PHASE_KEY: spaces.Box(-1.0, 1.0, (3,), np.float32)}
         )
@@ -44,9 +51,21 @@ class GaitResidual(gym.Wrapper):
         obs, info = self.env.reset(**kwargs)
         return self._with_phase(obs), info
 
-    def step(self, action):
-        gait = self.gait[min(self.t, self.length - 1)]
-        applied = np.clip(gait + self.scale * np.asarray(action, dtype=np.float64), -1.0, 1.0)
+    def step_with(self, applied: np.ndarray):
+        """Steps the env with the [46] action ``applied``; the observation carries the next phase."""
         obs, reward, terminated, truncated, info = self.env.step(applied)
         self.t += 1
         return self._with_phase(obs), reward, terminated, truncated, info
+
+
+class GaitResidual(GaitClock):
+    """Adds the gait to the policy's scaled action."""
+
+    def __init__(self, env: gym.Env, env_cfg: EnvConfig, gait: GaitSettings, scale: float):
+        super().__init__(env, env_cfg, gait)
+        self.gait = backend_gait(env_cfg, self.length, gait)  # [T, 46]
+        self.scale = scale
+
+    def step(self, action):
+        gait = self.gait[min(self.t, self.length - 1)]
+        return self.step_with(np.clip(gait + self.scale * np.asarray(action, dtype=np.float64), -1.0, 1.0))
