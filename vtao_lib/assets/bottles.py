@@ -10,6 +10,7 @@ import colorsys
 import pathlib
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from numbers import Integral
 
 import numpy as np
@@ -74,18 +75,26 @@ class Bottle:
     body_collision: tuple[CollisionCylinder, ...] | None = None
     body_rgba: tuple[float, float, float, float] = (0.35, 0.55, 0.90, 0.8)
 
-    @property
+    @cached_property
     def size(self) -> np.ndarray:
-        """(3,) width (x), height (z, cap included), depth (y) of the assembled bounding box."""
+        """(3,) width (x), height (z, cap included), depth (y) of the assembled bounding box (read once:
+        the meshes are not changed after the bottle is made)."""
         lo = np.minimum(self.body.bounds[0], self.cap.bounds[0])  # (3,)
         hi = np.maximum(self.body.bounds[1], self.cap.bounds[1])  # (3,)
-        return (hi - lo)[[0, 2, 1]]
+        return _read_only((hi - lo)[[0, 2, 1]])
 
-    @property
+    @cached_property
     def cap_joint_xyz(self) -> np.ndarray:
-        """(3,) centre of the cap's bottom face: xy centre of its bounding box, its lowest z."""
+        """(3,) centre of the cap's bottom face: xy centre of its bounding box, its lowest z (read once; the
+        physics reads it every substep)."""
         lo, hi = self.cap.bounds  # (3,), (3,)
-        return np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
+        return _read_only(np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]]))
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, made read-only: a cached value that no caller may change."""
+    array.flags.writeable = False
+    return array
 
 
 @dataclass(frozen=True)
