@@ -41,7 +41,12 @@ def arm_settings(arm: str) -> dict:
         if on
     ]
     lc = cfg.learnability
-    prior = "residual on gait" if lc.residual_scale > 0 else "cloned gait" if lc.demo_episodes else "none"
+    priors = (
+        (lc.gait_parameters, "gait's press and amplitude"),
+        (lc.residual_scale > 0, "residual on gait"),
+        (lc.demo_episodes > 0, "cloned gait"),
+    )
+    prior = next((name for on, name in priors if on), "none")
     return {
         "backend": cfg.env.backend,
         "algorithm": lc.algorithm,
