@@ -31,12 +31,10 @@ SUMMARY_KEYS = (
 )  # fmt: skip
 
 
-def gait_episodes(
-    cfg: Config, episodes_per_bottle: int, settings: GaitSettings | None = None, bottles: list | None = None
-) -> list[dict]:
-    """Summaries (``SUMMARY_KEYS``) of the gait's stage-1 episodes on ``bottles`` (default: the seen ones),
-    with ``settings`` (default: the backend's), at the study's reset seeds."""
-    bottles = list(cfg.bottles.seen) if bottles is None else bottles
+def gait_episodes(cfg: Config, episodes_per_bottle: int, settings: GaitSettings | None = None) -> list[dict]:
+    """Summaries (``SUMMARY_KEYS``) of the gait's stage-1 episodes on the seen bottles, with ``settings``
+    (default: the backend's), at the study's reset seeds."""
+    bottles = list(cfg.bottles.seen)
     env = BimanualBottleCapEnv(stage=1, bottles=bottles, obs_keys=("joint_pos",), config=cfg)
     gait = backend_gait(cfg.env, env.episode_length, settings)  # [T, 46]
     episodes = []

@@ -57,9 +57,8 @@ def best_per_bottle(points: list[dict]) -> dict:
         top = max(
             points, key=lambda p: (p["per_bottle"][bottle]["honest"], p["per_bottle"][bottle]["cap_angle"])
         )
-        best[bottle] = {key: top[key] for key in ("period_s", "press", "amplitude")} | top["per_bottle"][
-            bottle
-        ]
+        setting = {key: top[key] for key in ("period_s", "press", "amplitude")}
+        best[bottle] = setting | top["per_bottle"][bottle]
     return best
 
 

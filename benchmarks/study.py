@@ -225,7 +225,9 @@ class ArmRun:
         model = make_learner(self.norm, lc, self.seed)
         if lc.demo_episodes:
             self.clone_gait(model)
-        elif lc.residual_scale > 0 or lc.gait_parameters:  # the untrained policy plays (nearly) the gait
+        elif (
+            lc.residual_scale > 0 or lc.gait_parameters
+        ):  # the untrained policy plays (nearly) the gait (of the ranges' midpoints)
             self.evaluate_and_checkpoint(model, 0)
         return model
 

@@ -113,7 +113,7 @@ learnability:
   residual_scale: 0.0          # > 0: a residual policy on the scripted gait (study/residual.py)
   gait_period_s: 0.0           # the learners' gait cycle; 0: the backend's (sim/scripted.GAITS)
   gait_parameters: false       # true: the action is the gait's press and amplitude (study/gait_parameters.py)
-  gait_press_range: [0.22, 0.38]      # the MuJoCo gait's 0.3 at the midpoint; 0.15 and 0.5 turn no bottle
+  gait_press_range: [0.22, 0.38]      # the MuJoCo gait's 0.3 at the midpoint; 0.15 turns no cap, 0.5 turns them backwards
   gait_amplitude_range: [-0.4, -0.2]  # its -0.3 at the midpoint (results/benchmarks/gait_sweep_mujoco.json)
   critic_warmup_steps: 0       # PPO: env steps whose updates train only the critic (study/critic_warmup.py)
   target_kl: 0.0               # PPO: stop an update's epochs beyond this KL; 0: no limit (SB3's None)

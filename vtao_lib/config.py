@@ -492,6 +492,13 @@ def with_substeps_scaled(cfg: Config, factor: int) -> Config:
     return dataclasses.replace(cfg, env=dataclasses.replace(env, physics=phys, mujoco=mj))
 
 
+def _are_numbers(value: list, length: int) -> bool:
+    """Whether a list config value holds ``length`` numbers (booleans are not numbers here)."""
+    return len(value) == length and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    )
+
+
 def _check_consistency(cfg: Config) -> None:
     phys = cfg.env.physics
     for key, hz in (
@@ -506,9 +513,7 @@ def _check_consistency(cfg: Config) -> None:
     for key, length in (("contact_solref", 2), ("contact_solimp", 3), ("cap_friction_solref", 2),
                         ("cap_friction_solimp", 3)):  # fmt: skip
         value = getattr(cfg.env.mujoco, key)
-        if len(value) != length or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
-        ):
+        if not _are_numbers(value, length):
             raise ConfigError(f"config key 'env.mujoco.{key}': expected {length} numbers, got {value!r}")
     ids = [*cfg.bottles.seen, *cfg.bottles.unseen]
     bad = [i for i in ids if not isinstance(i, int) or not 0 <= i < cfg.bottles.count]
@@ -538,11 +543,7 @@ def _check_consistency(cfg: Config) -> None:
         )
     for key in ("gait_press_range", "gait_amplitude_range"):
         value = getattr(lc, key)
-        if (
-            len(value) != 2
-            or not all(isinstance(v, (int, float)) for v in value)
-            or not -1 <= value[0] < value[1] <= 1
-        ):
+        if not _are_numbers(value, 2) or not -1 <= value[0] < value[1] <= 1:
             raise ConfigError(
                 f"config key 'learnability.{key}': expected [lo, hi] with -1 <= lo < hi <= 1, got {value!r}"
             )
