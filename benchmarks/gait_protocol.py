@@ -2,8 +2,10 @@
 study (a residual policy with a zero residual is this gait).
 
 The 10 seen bottles, ``--episodes-per-bottle`` episodes each, at the study's reset seeds
-(``study/learners.EVAL_SEED``), stage 1, the honesty gate unchanged. Prints one JSON object (and writes it
-with ``--out``): per-episode summaries, honest and raw success, mean cap angle, per bottle.
+(``study/learners.EVAL_SEED``), the honesty gate unchanged. Prints one JSON object (and writes it with
+``--out``): per-episode summaries, honest and raw success, mean cap angle, per bottle. With ``--stage 2``
+(the bottle free) each episode also reports whether and when the bottle fell, and its final tilt and turn
+about its own axis: does the gait's left grasp hold the bottle against the twist?
 
     python benchmarks/gait_protocol.py --config config/study/baseline_mujoco.yaml --out FILE.json
 """
@@ -18,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
 from bench_common import emit_json, stdout_for_json_only  # noqa: E402
+from scipy.spatial.transform import Rotation
 
 from vtao_lib.config import Config, load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
@@ -29,14 +32,19 @@ SUMMARY_KEYS = (
     "bottle", "cap_angle", "success", "honest_success", "explained_fraction", "max_penetration",
     "max_contact_force",
 )  # fmt: skip
+STAGE2_KEYS = ("steps", "bottle_fell", "left_links_on_body")
 
 
-def gait_episodes(cfg: Config, episodes_per_bottle: int, settings: GaitSettings | None = None) -> list[dict]:
-    """Summaries (``SUMMARY_KEYS``) of the gait's stage-1 episodes on the seen bottles, with ``settings``
-    (default: the backend's), at the study's reset seeds."""
+def gait_episodes(
+    cfg: Config, episodes_per_bottle: int, settings: GaitSettings | None = None, stage: int = 1
+) -> list[dict]:
+    """Summaries (``SUMMARY_KEYS``; in stage 2 also ``STAGE2_KEYS`` and the bottle's final tilt and turn
+    about its axis, rad) of the gait's episodes on the seen bottles, with ``settings`` (default: the
+    backend's), at the study's reset seeds."""
     bottles = list(cfg.bottles.seen)
-    env = BimanualBottleCapEnv(stage=1, bottles=bottles, obs_keys=("joint_pos",), config=cfg)
+    env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=("joint_pos",), config=cfg)
     gait = backend_gait(cfg.env, env.episode_length, settings)  # [T, 46]
+    keys = SUMMARY_KEYS + (STAGE2_KEYS if stage == 2 else ())
     episodes = []
     try:
         for bottle in bottles:
@@ -46,24 +54,47 @@ def gait_episodes(cfg: Config, episodes_per_bottle: int, settings: GaitSettings 
                     *_, terminated, truncated, info = env.step(action)
                     if terminated or truncated:
                         break
-                episodes.append({key: info["episode_summary"][key] for key in SUMMARY_KEYS})
+                episode = {key: info["episode_summary"][key] for key in keys}
+                if stage == 2:
+                    episode |= _bottle_motion(env)
+                episodes.append(episode)
     finally:
         env.close()
     return episodes
 
 
-def run(config: str, episodes_per_bottle: int) -> dict:
+def _bottle_motion(env: BimanualBottleCapEnv) -> dict:
+    """The bottle's rotation since reset: its tilt (rad, away from upright) and its turn about its axis."""
+    _, orn = env.scene.bottle_pose()
+    moved = Rotation.from_quat(orn) * Rotation.from_quat(env.scene.initial_bottle_orn).inv()
+    axis = Rotation.from_quat(orn).apply([0.0, 0.0, 1.0])  # [3] the bottle's axis, world
+    turn = float(moved.as_rotvec() @ axis)
+    return {"bottle_tilt": float(np.arccos(np.clip(axis[2], -1.0, 1.0))), "bottle_turn": turn}
+
+
+def run(config: str, episodes_per_bottle: int, stage: int) -> dict:
     cfg = load_config(config)
-    episodes = gait_episodes(cfg, episodes_per_bottle)
+    episodes = gait_episodes(cfg, episodes_per_bottle, stage=stage)
+    stage2 = {}
+    if stage == 2:
+        stage2 = {
+            "bottle_fell": int(sum(e["bottle_fell"] for e in episodes)),
+            "median_steps": float(np.median([e["steps"] for e in episodes])),
+            "median_bottle_tilt": float(np.median([e["bottle_tilt"] for e in episodes])),
+            "median_abs_bottle_turn": float(np.median([abs(e["bottle_turn"]) for e in episodes])),
+            "left_links_on_body": [int(e["left_links_on_body"]) for e in episodes],
+        }
     return {
         "benchmark": "gait_protocol",
         "config": str(config),
         "backend": cfg.env.backend,
+        "stage": stage,
         "episodes": len(episodes),
         "honest_success": float(np.mean([e["honest_success"] for e in episodes])),
         "success": float(np.mean([e["success"] for e in episodes])),
         "cap_angle": float(np.mean([e["cap_angle"] for e in episodes])),
         "bottles_honest": sorted({e["bottle"] for e in episodes if e["honest_success"]}),
+        **stage2,
         "per_episode": episodes,
     }
 
@@ -72,10 +103,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", default=str(ROOT / "config" / "study" / "baseline_mujoco.yaml"))
     parser.add_argument("--episodes-per-bottle", type=int, default=2)
+    parser.add_argument("--stage", type=int, choices=(1, 2), default=1)
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
     with stdout_for_json_only():
-        result = run(args.config, args.episodes_per_bottle)
+        result = run(args.config, args.episodes_per_bottle, args.stage)
     emit_json(result, args.out)
     return 0
 

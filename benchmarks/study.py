@@ -318,27 +318,39 @@ class ArmRun:
         """The final policy under the study's protocol with the physics substeps multiplied by ``factor``,
         episode by episode against the normal physics: which share of its honest successes it keeps.
         Written to ``robustness_x<factor>.json``."""
+        result = self._against_final(model, with_substeps_scaled(self.cfg, factor), f"x{factor}")
+        _write_text(self.dir / f"robustness_x{factor}.json", json.dumps({"substeps_factor": factor} | result))
+        return result
+
+    def recheck(self, model) -> dict:
+        """The final policy under the study's protocol with the env as the code now has it, episode by
+        episode against its recorded final evaluation: after a change to the env's measurements, which
+        share of the recorded honest successes still passes the gate. Written to ``recheck.json``."""
+        result = self._against_final(model, self.cfg, "now")
+        _write_text(self.dir / "recheck.json", json.dumps(result, indent=2))
+        self.write_summary()
+        return result
+
+    def _against_final(self, model, cfg, label: str) -> dict:
         seen = list(self.cfg.bottles.seen)
         self.norm.training = False
         last = json.loads((self.dir / LAST_EVAL).read_text())
         if last["timesteps"] != model.num_timesteps:
             raise SystemExit(f"{self.dir / LAST_EVAL} is not of the final policy; rerun the arm first")
-        normal = last["episodes"]  # the final evaluation, the same protocol at the normal physics
-        finer_cfg = with_substeps_scaled(self.cfg, factor)
-        finer = evaluate_protocol(model, self.norm, finer_cfg, self.stage, seen, self.episodes_per_bottle)
+        normal = last["episodes"]  # the final evaluation as recorded
+        again = evaluate_protocol(model, self.norm, cfg, self.stage, seen, self.episodes_per_bottle)
         honest = [a["honest_success"] for a in normal]
-        kept = [a["honest_success"] and b["honest_success"] for a, b in zip(normal, finer, strict=True)]
-        result = {
+        kept = [a["honest_success"] and b["honest_success"] for a, b in zip(normal, again, strict=True)]
+        return {
             "timesteps": int(model.num_timesteps),
-            "substeps_factor": factor,
             "episodes": len(normal),
             "honest_success": float(np.mean(honest)),
-            f"honest_success_x{factor}": float(np.mean([b["honest_success"] for b in finer])),
+            f"honest_success_{label}": float(np.mean([b["honest_success"] for b in again])),
             "kept_share": float(sum(kept) / sum(honest)) if sum(honest) else None,
-            f"cap_angle_x{factor}": float(np.mean([b["cap_angle"] for b in finer])),
+            f"cap_angle_{label}": float(np.mean([b["cap_angle"] for b in again])),
+            f"explained_fraction_{label}": float(np.median([b["explained_fraction"] for b in again])),
+            "explained_fraction": float(np.median([a["explained_fraction"] for a in normal])),
         }
-        _write_text(self.dir / f"robustness_x{factor}.json", json.dumps(result, indent=2))
-        return result
 
     def write_summary(self) -> None:
         evals = pd.read_csv(self.dir / "evals.csv")
@@ -363,7 +375,11 @@ class ArmRun:
             "ladder": ladder(evals),
             "eval_episodes": len(self.cfg.bottles.seen) * self.episodes_per_bottle,
         }
-        for key, name in (("stage2_under_stage1", "stage2_under_stage1.json"), ("unseen", "unseen.json")):
+        for key, name in (
+            ("stage2_under_stage1", "stage2_under_stage1.json"),
+            ("unseen", "unseen.json"),
+            ("recheck", "recheck.json"),
+        ):
             if (self.dir / name).exists():
                 summary[key] = json.loads((self.dir / name).read_text())
         _write_text(self.dir / "summary.json", json.dumps(summary, indent=2, default=float))
@@ -398,6 +414,11 @@ def main() -> None:
     parser.add_argument(
         "--substeps-factor", type=int, default=0, help="> 1: also evaluate the final policy at N x substeps"
     )
+    parser.add_argument(
+        "--recheck",
+        action="store_true",
+        help="re-evaluate the final policy with the env as the code now has it (recheck.json)",
+    )
     args = parser.parse_args()
     config = Path(args.config) if args.config else ROOT / "config" / "study" / f"{args.arm}.yaml"
     run = ArmRun(
@@ -416,6 +437,8 @@ def main() -> None:
         print(json.dumps(run.unseen_check(model), default=float), file=sys.stderr, flush=True)
     if args.substeps_factor > 1:
         print(json.dumps(run.robustness_check(model, args.substeps_factor)), file=sys.stderr, flush=True)
+    if args.recheck:
+        print(json.dumps(run.recheck(model)), file=sys.stderr, flush=True)
     print((run.dir / "summary.json").read_text())
 
 

@@ -190,6 +190,34 @@ def test_contact_normal_force_is_mujocos(mj_env):
         assert contacts.normal_force[k] == pytest.approx(wrench[0], rel=1e-9, abs=1e-12)
 
 
+def test_hand_point_velocity_is_the_rate_of_change_of_its_position(mj_env):
+    """A point fixed 1 cm off a finger link's origin, with two of the finger's joints and the left base
+    moving: its velocity matches the finite difference of its position over a 1e-6 s step (an earlier
+    version offset mj_objectVelocity's centre-of-mass velocity from the link origin and missed by w x r)."""
+    scene = mj_env.scene
+    mj_env.reset(seed=0, options={"bottle": 0})
+    m, d = scene.m, scene.d
+    bodies = np.array([m.body("rh_ffmiddle").id, m.body("lh_mfdistal").id])
+    d.qvel[:] = 0.0
+    for name, speed in (("rh_FFJ3", 2.0), ("rh_FFJ2", -3.0), ("lh_MFJ2", 1.5), ("lh_BASE_YAW", 0.8)):
+        d.qvel[m.joint(name).dofadr[0]] = speed
+    mujoco.mj_forward(m, d)
+    offset = np.array([0.01, -0.004, 0.006])  # [3] in each link's frame
+
+    def points() -> np.ndarray:
+        return np.stack([d.xpos[b] + d.xmat[b].reshape(3, 3) @ offset for b in bodies])  # [2, 3]
+
+    before, velocity = points(), scene._point_velocities(bodies, points())
+    dt, qpos = 1e-6, d.qpos.copy()
+    mujoco.mj_integratePos(m, d.qpos, d.qvel, dt)
+    mujoco.mj_kinematics(m, d)
+    finite = (points() - before) / dt
+    d.qpos[:] = qpos
+    mujoco.mj_forward(m, d)
+    assert np.abs(finite).max() > 0.05  # the points do move
+    np.testing.assert_allclose(velocity, finite, atol=1e-5)
+
+
 def test_pressing_finger_force_matches_its_motor_torque(mj_env):
     """A finger pressed on the cap at rest: its contact forces' torque about the MCP (J2) axis balances the
     saturated J2 motor (0.4 N·m), within 20 %. Lever arms from MuJoCo's joint anchor and axis, forces

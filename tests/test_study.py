@@ -189,6 +189,13 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     assert robust["timesteps"] == resumed.timesteps.iloc[-1] and robust["episodes"] == 2
     assert robust["honest_success"] == resumed.honest_success.iloc[-1]
     assert robust["kept_share"] is None or 0.0 <= robust["kept_share"] <= 1.0
+    # A recheck under unchanged code replays the final evaluation exactly (the env is deterministic).
+    _run(config, tmp_path, 200, "--recheck")
+    recheck = json.loads((run_dir / "recheck.json").read_text())
+    final = json.loads((run_dir / "last_eval_episodes.json").read_text())["episodes"]
+    assert recheck["timesteps"] == resumed.timesteps.iloc[-1]
+    assert recheck["honest_success_now"] == recheck["honest_success"] == resumed.honest_success.iloc[-1]
+    assert recheck["cap_angle_now"] == pytest.approx(np.mean([e["cap_angle"] for e in final]), abs=1e-12)
     # Stage 2 from the stage-1 weights: its own steps, stage-2 evaluations, the weights' hash recorded.
     stage2 = _run(config, tmp_path, 70, "--stage", "2")
     summary2 = json.loads(stage2.stdout)

@@ -75,16 +75,17 @@ def measure_substep(
     if not len(contacts):
         tracker.record(d_theta, abs(d_theta) <= 1e-9, 0.0, 0.0, cap_speed)
         return False
-    deepest, strongest = float(contacts.penetration.max()), float(contacts.normal_force.max())
-    flat = link_forces.reshape(-1)  # a view: [2 * 25]
-    flat += np.bincount(
-        contacts.side * link_forces.shape[1] + contacts.link, contacts.normal_force, flat.size
-    )
+    # Python lists: a substep has a handful of contacts, and numpy's per-call overhead would be most of it
+    side, on_cap, force = contacts.side.tolist(), contacts.on_cap.tolist(), contacts.normal_force.tolist()
+    for s, link, f in zip(side, contacts.link.tolist(), force, strict=True):
+        link_forces[s, link] += f
     explained = False
     if abs(d_theta) > 1e-9:
-        driven = contacts.on_cap & ~kicked[contacts.side]  # [n]
-        if driven.any():
+        driven = [k for k, (s, cap) in enumerate(zip(side, on_cap, strict=True)) if cap and not kicked[s]]
+        if driven:
             speeds = axial_speed(contacts.position[driven], contacts.velocity[driven], axis_point, axis)
             explained = rotation_explained(d_theta, cap_speed, speeds, slip_tolerance)
-    tracker.record(d_theta, explained or abs(d_theta) <= 1e-9, deepest, strongest, cap_speed)
-    return bool(np.any(contacts.on_cap & (contacts.side == 0)))
+    tracker.record(
+        d_theta, explained or abs(d_theta) <= 1e-9, max(contacts.penetration.tolist()), max(force), cap_speed
+    )
+    return any(cap and s == 0 for s, cap in zip(side, on_cap, strict=True))

@@ -30,18 +30,21 @@ def axial_speed(
     """Angular speed about an axis of points moving with given velocities.
 
     points, velocities: [N, 3] world positions (m) and velocities (m/s); axis_point: [3]; axis: [3] unit.
-    Returns [N] rad/s, positive counter-clockwise about ``axis``. A point on the axis gives 0.
+    Returns [N] rad/s, positive counter-clockwise about ``axis``. A point on the axis gives 0. A loop over
+    the points: a substep has 1 to 4 touching points, where numpy's per-call overhead is most of the cost.
     """
-    radial = points - axis_point  # [N, 3]
-    radial = radial - (radial @ axis)[:, None] * axis  # [N, 3] perpendicular to the axis
-    r2 = (radial * radial).sum(axis=1)  # [N]
-    # v . (axis x r) = axis . (r x v): the angular momentum-like triple product, per point
-    (rx, ry, rz), (vx, vy, vz) = radial.T, velocities.T
-    turning = (
-        axis[0] * (ry * vz - rz * vy) + axis[1] * (rz * vx - rx * vz) + axis[2] * (rx * vy - ry * vx)
-    )  # [N]
-    on_axis = r2 <= 1e-10
-    return np.where(on_axis, 0.0, turning / np.where(on_axis, 1.0, r2))
+    (ax, ay, az), (ox, oy, oz) = np.asarray(axis).tolist(), np.asarray(axis_point).tolist()
+    out = []
+    rows = zip(np.asarray(points).tolist(), np.asarray(velocities).tolist(), strict=True)
+    for (px, py, pz), (vx, vy, vz) in rows:
+        rx, ry, rz = px - ox, py - oy, pz - oz
+        along = rx * ax + ry * ay + rz * az
+        rx, ry, rz = rx - along * ax, ry - along * ay, rz - along * az  # perpendicular to the axis
+        r2 = rx * rx + ry * ry + rz * rz
+        # axis . (r x v): v . (axis x r), the speed of the point around the axis times |r|
+        turning = ax * (ry * vz - rz * vy) + ay * (rz * vx - rx * vz) + az * (rx * vy - ry * vx)
+        out.append(0.0 if r2 <= 1e-10 else turning / r2)
+    return np.array(out)
 
 
 def rotation_explained(

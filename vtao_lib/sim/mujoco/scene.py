@@ -174,6 +174,7 @@ class MujocoScene(SceneBase):
         self.geom_link = np.full(m.ngeom, -1)  # index into LINK_NAMES (hands), else -1
         self.geom_part = np.full(m.ngeom, PART_NONE)
         self.geom_body = m.geom_bodyid.copy()
+        self.body_root = m.body_rootid.copy()  # [nbody] the root body of each body's kinematic tree
         bottle, cap = m.body("bottle").id, m.body("cap").id
         names = {
             SIDE_PREFIX[side] + link: (k + 1, i)
@@ -189,9 +190,9 @@ class MujocoScene(SceneBase):
                 self.geom_part[g] = PART_BODY
             elif body == cap:
                 self.geom_part[g] = PART_CAP
-        hand, part = self.geom_side > 0, self.geom_part > 0
-        self.pair_code = (hand[:, None] & part[None, :]).astype(np.int8)  # [ngeom, ngeom] 1: (hand, bottle)
-        self.pair_code += 2 * (part[:, None] & hand[None, :])  # 2: (bottle, hand)
+        self.geom_on_cap = self.geom_part == PART_CAP  # [ngeom] bool
+        # Python lists: a substep has a handful of contacts, and a loop over them beats numpy's call overhead
+        self._is_hand, self._is_part = (self.geom_side > 0).tolist(), (self.geom_part > 0).tolist()
         self.hand_dadr = np.stack([self.right.dadr, self.left.dadr])  # [2, 24]
         self.cap_qadr = m.joint("cap_joint").qposadr[0]
         self.cap_dadr = m.joint("cap_joint").dofadr[0]
@@ -300,7 +301,7 @@ class MujocoScene(SceneBase):
         """[len(ids)] normal force (N) of contacts ``ids``."""
         d = self.d
         if self.cfg.mujoco.cone == "elliptic":
-            return d.efc_force[d.contact.efc_address[ids]].copy()  # the normal row comes first
+            return d.efc_force[d.contact.efc_address[ids]]  # a copy; the normal row comes first
         out, wrench = np.zeros(len(ids)), np.zeros(6)
         for k, i in enumerate(ids):
             mujoco.mj_contactForce(self.m, d, int(i), wrench)
@@ -312,16 +313,16 @@ class MujocoScene(SceneBase):
         d = self.d
         if not d.ncon:
             return _NO_PAIRS, _NO_DISTANCES
-        contact = d.contact
-        geoms = contact.geom  # [ncon, 2]
-        codes = self.pair_code[geoms[:, 0], geoms[:, 1]]  # [ncon]
-        ids = np.flatnonzero(codes)
-        if not len(ids):
+        is_hand, is_part, rows = self._is_hand, self._is_part, []
+        for k, (g1, g2) in enumerate(d.contact.geom.tolist()):
+            if is_hand[g1] and is_part[g2]:
+                rows.append((k, g1, g2))
+            elif is_part[g1] and is_hand[g2]:
+                rows.append((k, g2, g1))
+        if not rows:
             return _NO_PAIRS, _NO_DISTANCES
-        pairs = geoms[ids]  # [n, 2]
-        hand_first = codes[ids] == 1
-        hand = np.where(hand_first, pairs[:, 0], pairs[:, 1])
-        return np.stack([ids, hand, pairs.sum(axis=1) - hand], axis=1), contact.dist[ids]
+        pairs = np.array(rows)  # [n, 3]
+        return pairs, d.contact.dist[pairs[:, 0]]
 
     def _contacts(self, moving: bool) -> Contacts:
         """This substep's hand-bottle contacts; hand point velocities only when the cap is ``moving``."""
@@ -330,8 +331,8 @@ class MujocoScene(SceneBase):
             return NO_CONTACTS
         ids, hand, part = pairs.T
         position = self.d.contact.pos[ids]  # [n, 3]
-        on_cap = self.geom_part[part] == PART_CAP  # [n]
-        velocity = np.zeros_like(position)
+        on_cap = self.geom_on_cap[part]  # [n]
+        velocity = np.zeros(position.shape)
         if moving and on_cap.any():
             velocity[on_cap] = self._point_velocities(self.geom_body[hand[on_cap]], position[on_cap])
         return Contacts(
@@ -345,14 +346,17 @@ class MujocoScene(SceneBase):
         )
 
     def _point_velocities(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """[n, 3] world velocities of ``points`` [n, 3] fixed to ``bodies`` [n] (``mj_objectVelocity``: the
-        body's angular and linear velocity at its frame origin, world axes; then v + w x r)."""
-        out, twist = np.empty_like(points), np.zeros(6)
-        for k, (body, point) in enumerate(zip(bodies, points, strict=True)):
-            mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, int(body), twist, 0)
-            (wx, wy, wz), (rx, ry, rz) = twist[:3], point - self.d.xpos[body]
-            out[k] = twist[3:] + (wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx)
-        return out
+        """[n, 3] world velocities of ``points`` [n, 3] fixed to ``bodies`` [n], as ``mj_objectVelocity``
+        computes them: ``data.cvel`` holds each body's angular and linear velocity at its tree's centre of
+        mass (world axes), and a point there moves at v + w x r. A Python loop: n is 1 to 4, where numpy's
+        per-call overhead costs ten times the arithmetic."""
+        cvel, com, root, out = self.d.cvel, self.d.subtree_com, self.body_root, []
+        for body, (px, py, pz) in zip(bodies.tolist(), points.tolist(), strict=True):
+            wx, wy, wz, vx, vy, vz = cvel[body].tolist()
+            cx, cy, cz = com[root[body]].tolist()
+            rx, ry, rz = px - cx, py - cy, pz - cz
+            out.append((vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx))
+        return np.array(out)
 
     def tactile_forces(self, side: str) -> np.ndarray:
         """[20] summed normal force (N) on each of a hand's sensors from contacts with other bodies."""
