@@ -256,7 +256,9 @@ class ArmRun:
             path = self.dir / name
             if path.exists():
                 table = pd.read_csv(path)
-                _write_text(path, table[table["timesteps"] <= timesteps].to_csv(index=False))
+                kept = table[table["timesteps"] <= timesteps]
+                if len(kept) < len(table):  # rows past the checkpoint: a run interrupted between the two
+                    _write_text(path, kept.to_csv(index=False))
 
     def evaluate_and_checkpoint(self, model, timesteps: int) -> dict:
         seen = list(self.cfg.bottles.seen)
