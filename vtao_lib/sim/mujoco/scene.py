@@ -4,7 +4,7 @@ One compiled model per bottle (``model.build_model``, cached), one ``MjData`` ea
 targets as PyBullet (``sim/targets.py``) become the position actuators' controls, then
 ``mujoco.physics_hz / control_hz`` substeps of ``mj_step`` run. Each substep the hand-bottle contacts are read
 from ``data.contact`` (normal force from the constraint force, penetration from the contact distance, the
-touching hand point's velocity from ``mj_objectVelocity``) and judged by the engine-free
+touching hand point's velocity from its link's ``data.cvel``) and judged by the engine-free
 ``contacts.measure_substep``, as on PyBullet.
 """
 
