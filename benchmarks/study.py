@@ -225,9 +225,8 @@ class ArmRun:
         model = make_learner(self.norm, lc, self.seed)
         if lc.demo_episodes:
             self.clone_gait(model)
-        elif (
-            lc.residual_scale > 0 or lc.gait_parameters
-        ):  # the untrained policy plays (nearly) the gait (of the ranges' midpoints)
+        elif lc.residual_scale > 0 or lc.gait_parameters:
+            # the untrained policy plays (nearly) the gait (of the ranges' midpoints)
             self.evaluate_and_checkpoint(model, 0)
         return model
 
@@ -321,7 +320,8 @@ class ArmRun:
         episode by episode against the normal physics: which share of its honest successes it keeps.
         Written to ``robustness_x<factor>.json``."""
         result = self._against_final(model, with_substeps_scaled(self.cfg, factor), f"x{factor}")
-        _write_text(self.dir / f"robustness_x{factor}.json", json.dumps({"substeps_factor": factor} | result))
+        record = {"substeps_factor": factor} | result
+        _write_text(self.dir / f"robustness_x{factor}.json", json.dumps(record, indent=2))
         return result
 
     def recheck(self, model) -> dict:

@@ -53,6 +53,14 @@ NO_CONTACTS = Contacts(
 )
 
 
+def rigid_point_velocity(linear, angular, offset) -> tuple[float, float, float]:
+    """Velocity (m/s) of a point of a rigid body: v + w x r, with ``linear`` the velocity of a reference
+    point of the body, ``angular`` its angular velocity and ``offset`` the point minus that reference (3
+    floats each, world axes). Plain floats: called per touching point, 64 substeps a control step."""
+    (vx, vy, vz), (wx, wy, wz), (rx, ry, rz) = linear, angular, offset
+    return vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
+
+
 def new_link_forces() -> np.ndarray:
     """[2, 25] zeros: summed normal force (N) per hand (SIDES) and link (LINK_NAMES) over a control step."""
     return np.zeros((len(SIDES), len(LINK_NAMES)))

@@ -30,7 +30,14 @@ from vtao_lib.assets.hand_model import (
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.backend import SceneBase, StepMeasurement
 from vtao_lib.sim.camera import HeadCamera
-from vtao_lib.sim.contacts import NO_CONTACTS, SIDES, Contacts, measure_substep, new_link_forces
+from vtao_lib.sim.contacts import (
+    NO_CONTACTS,
+    SIDES,
+    Contacts,
+    measure_substep,
+    new_link_forces,
+    rigid_point_velocity,
+)
 from vtao_lib.sim.hand_geometry import PALM_CENTRE_LOCAL
 from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.mujoco.model import build_model
@@ -354,8 +361,7 @@ class MujocoScene(SceneBase):
         for body, (px, py, pz) in zip(bodies.tolist(), points.tolist(), strict=True):
             wx, wy, wz, vx, vy, vz = cvel[body].tolist()
             cx, cy, cz = com[root[body]].tolist()
-            rx, ry, rz = px - cx, py - cy, pz - cz
-            out.append((vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx))
+            out.append(rigid_point_velocity((vx, vy, vz), (wx, wy, wz), (px - cx, py - cy, pz - cz)))
         return np.array(out)
 
     def tactile_forces(self, side: str) -> np.ndarray:

@@ -31,7 +31,13 @@ from vtao_lib.assets.hand_urdf import write_hand_urdf
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.backend import TABLE_HALF_EXTENTS, SceneBase, StepMeasurement
 from vtao_lib.sim.camera import HeadCamera
-from vtao_lib.sim.contacts import NO_CONTACTS, Contacts, measure_substep, new_link_forces
+from vtao_lib.sim.contacts import (
+    NO_CONTACTS,
+    Contacts,
+    measure_substep,
+    new_link_forces,
+    rigid_point_velocity,
+)
 from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.pregrasp import (
     LEFT_HAND_ROTATION,
@@ -290,6 +296,5 @@ class BottleCapScene(SceneBase):
 def _point_velocity(body: int, link: int, point: np.ndarray, client: int) -> np.ndarray:
     """World velocity (m/s) of a point fixed to a link."""
     state = p.getLinkState(body, link, computeLinkVelocity=1, physicsClientId=client)
-    (cx, cy, cz), (vx, vy, vz), (wx, wy, wz) = state[0], state[6], state[7]
-    rx, ry, rz = point[0] - cx, point[1] - cy, point[2] - cz
-    return np.array([vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx])
+    (cx, cy, cz), linear, angular = state[0], state[6], state[7]  # centre of mass and its velocities
+    return np.array(rigid_point_velocity(linear, angular, (point[0] - cx, point[1] - cy, point[2] - cz)))
