@@ -30,7 +30,7 @@ from vtao_lib.study.learners import EVAL_SEED
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY_KEYS = (
     "bottle", "cap_angle", "success", "honest_success", "explained_fraction", "max_penetration",
-    "max_contact_force",
+    "max_contact_force", "max_hand_contact_force",
 )  # fmt: skip
 STAGE2_KEYS = ("steps", "bottle_fell", "left_links_on_body")
 
@@ -94,6 +94,7 @@ def run(config: str, episodes_per_bottle: int, stage: int) -> dict:
         "success": float(np.mean([e["success"] for e in episodes])),
         "cap_angle": float(np.mean([e["cap_angle"] for e in episodes])),
         "bottles_honest": sorted({e["bottle"] for e in episodes if e["honest_success"]}),
+        "max_hand_contact_force": float(max(e["max_hand_contact_force"] for e in episodes)),
         **stage2,
         "per_episode": episodes,
     }

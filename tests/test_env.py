@@ -195,21 +195,27 @@ def test_same_seed_same_actions_same_episode():
             env.close()
 
 
-def test_an_episode_does_not_depend_on_the_previous_one(state_env):
+@pytest.mark.parametrize("backend", ["mujoco", "pybullet"])
+def test_an_episode_does_not_depend_on_the_previous_one(backend):
+    """A used env (an episode that pressed the cap) replays a seed exactly as a fresh one does. PyBullet
+    needs its world rebuilt for it: with every joint and body state reset, it kept solver state that made
+    the next episode drift up to 57 mrad within these 8 steps."""
     rng = np.random.default_rng(3)
     actions = rng.uniform(-1, 1, (8, 46))
-    fresh = _make(bottles="all")
+    cfg = load_config()
+    cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, backend=backend))
+    fresh, used = _make(bottles="all", config=cfg), _make(bottles="all", config=cfg)
     try:
         reference = _rollout(fresh, 5, actions)
+        used.reset(seed=5)
+        press = np.zeros(46)
+        press[FF_FLEX + MF_FLEX] = 0.5
+        for _ in range(6):
+            used.step(press)
+        _assert_same(reference, _rollout(used, 5, actions))
     finally:
         fresh.close()
-    # A used env: another episode with the fingers pressed on the cap, then the same seed.
-    state_env.reset(seed=5)
-    press = np.zeros(46)
-    press[FF_FLEX + MF_FLEX] = 0.5
-    for _ in range(6):
-        state_env.step(press)
-    _assert_same(reference, _rollout(state_env, 5, actions))
+        used.close()
 
 
 def test_gymnasium_env_checker():

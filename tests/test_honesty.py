@@ -172,3 +172,15 @@ def test_honest_success_boundaries():
     assert honest_success(5.0, _tracker(4.0, 1.0, 0.001, 19.9), **LIMITS)
     assert not honest_success(5.0, _tracker(0.0, 5.0), **LIMITS)  # a cap nothing turned
     assert not honest_success(3.0, _tracker(3.0, 0.0), **LIMITS)
+
+
+def test_hand_contact_force_is_the_largest_substep_sum_and_merges_as_a_maximum():
+    step = HonestyTracker()
+    for force in (0.0, 3.5, 1.25):
+        step.record_hand_contact(force)
+    assert step.max_hand_contact_force == pytest.approx(3.5)
+    episode = HonestyTracker(max_hand_contact_force=2.0)
+    episode.merge(step)
+    assert episode.max_hand_contact_force == pytest.approx(3.5)
+    episode.merge(HonestyTracker(max_hand_contact_force=1.0))
+    assert episode.max_hand_contact_force == pytest.approx(3.5)

@@ -10,7 +10,7 @@ import pytest
 from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES
 from vtao_lib.config import load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
-from vtao_lib.sim.scripted import gait_period, twist_gait
+from vtao_lib.sim.scripted import backend_gait, gait_period, twist_gait
 
 GAIT_BOTTLE = 3  # a seen bottle on which the open-loop gait unscrews the cap
 
@@ -72,3 +72,43 @@ def test_reversed_gait_screws_the_cap_on_and_is_explained_too():
     assert summary["cap_angle"] < -0.1
     assert summary["explained_fraction"] > 0.9
     assert not summary["success"]
+
+
+SHORTEST_SEEN_BOTTLE = 2  # 0.110 m body: where a raised left thumb reached the right fingers
+
+
+def _env(backend: str, steps: int) -> BimanualBottleCapEnv:
+    cfg = load_config()
+    cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, backend=backend))
+    return BimanualBottleCapEnv(stage=1, obs_keys=("joint_pos",), episode_length=steps, config=cfg)
+
+
+@pytest.mark.parametrize("backend", ["pybullet", "mujoco"])
+def test_gait_keeps_the_hands_apart_on_the_shortest_bottle(backend):
+    """The left pre-grasp's thumb stays below the body's top: the hands never touch through the gait
+    (with the thumb half-raised, THJ4 = THJ3 = 0.6, it pressed the right fingers with 5-17 N here)."""
+    env = _env(backend, 40)
+    try:
+        env.reset(seed=0, options={"bottle": SHORTEST_SEEN_BOTTLE})
+        for action in backend_gait(env.cfg, 40):
+            *_, info = env.step(action)
+        assert info["episode_summary"]["max_hand_contact_force"] == 0.0
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("backend", ["pybullet", "mujoco"])
+def test_left_hand_raised_into_the_right_one_is_reported(backend):
+    """The left base 8 cm up and toward the bottle with its thumb raised meets the right fingers: the
+    episode reports the force between the hands (a few N), which a twist never needs."""
+    env = _env(backend, 20)
+    action = np.zeros(46)
+    action[[40, 41]] = -1.0  # base: up (its x axis is world -z) and toward the bottle
+    action[[20 + ACTUATED_JOINT_NAMES.index(j) for j in ("THJ4", "THJ3")]] = -1.0  # thumb raised
+    try:
+        env.reset(seed=0, options={"bottle": SHORTEST_SEEN_BOTTLE})
+        for _ in range(20):
+            *_, info = env.step(action)
+        assert 1.0 < info["episode_summary"]["max_hand_contact_force"] < 50.0
+    finally:
+        env.close()

@@ -247,6 +247,7 @@ class BimanualBottleCapEnv(gym.Env):
             "max_contact_force": ep.max_contact_force,
             "peak_contact_force": ep.peak_contact_force,
             "peak_cap_speed": ep.peak_cap_speed,
+            "max_hand_contact_force": ep.max_hand_contact_force,
             "bottle_fell": info["bottle_fell"],
             "honesty_break": info["honesty_break"],
             "left_links_on_body": info["left_links_on_body"],

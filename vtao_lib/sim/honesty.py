@@ -72,6 +72,7 @@ class HonestyTracker:
     max_contact_force: float = 0.0  # N, largest control-step mean normal force on one hand link
     peak_contact_force: float = 0.0  # N, largest single-substep normal force at one contact point
     peak_cap_speed: float = 0.0  # rad/s, largest |cap speed| at a substep
+    max_hand_contact_force: float = 0.0  # N, largest summed normal force between the two hands at a substep
 
     def record(
         self, d_theta: float, explained: bool, penetration: float, peak_force: float, cap_speed: float
@@ -85,6 +86,10 @@ class HonestyTracker:
         self.peak_contact_force = max(self.peak_contact_force, peak_force)
         self.peak_cap_speed = max(self.peak_cap_speed, abs(cap_speed))
 
+    def record_hand_contact(self, force: float) -> None:
+        """Add one substep's summed normal force (N) between the two hands (a contact no twist needs)."""
+        self.max_hand_contact_force = max(self.max_hand_contact_force, force)
+
     def record_link_force(self, mean_force: float) -> None:
         """Add one control step's largest mean normal force on a hand link."""
         self.max_contact_force = max(self.max_contact_force, mean_force)
@@ -97,6 +102,7 @@ class HonestyTracker:
         self.max_contact_force = max(self.max_contact_force, step.max_contact_force)
         self.peak_contact_force = max(self.peak_contact_force, step.peak_contact_force)
         self.peak_cap_speed = max(self.peak_cap_speed, step.peak_cap_speed)
+        self.max_hand_contact_force = max(self.max_hand_contact_force, step.max_hand_contact_force)
 
     @property
     def explained_fraction(self) -> float:

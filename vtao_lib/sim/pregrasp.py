@@ -5,7 +5,8 @@ beside the cap on its far side (+x) at its mid-height, a few millimetres off its
 aimed at the near side but, shorter than the fingers, ends above the cap (its height is weighted down in
 the fit). Turning the cap is then a matter of pressing the fingertips and moving them sideways
 (abduction, J3). Left hand (floating base, fingers forward, palm toward the
-bottle): its palm faces the body 6 cm off its surface (the paper's stage-2 target offset).
+bottle): its palm faces the body 6 cm off its surface (the paper's stage-2 target offset), its thumb
+tucked across the palm, out of the right fingers' way.
 """
 
 from __future__ import annotations
@@ -29,10 +30,13 @@ PAD_SPREAD = 0.011  # m, first and middle fingertips sit this far either side of
 
 # Joint angles (rad) of the fingers that do not take part in the right pre-grasp, and the left hand.
 RIGHT_REST = {"RFJ2": 1.3, "RFJ1": 1.3, "RFJ0": 1.3, "LFJ2": 1.3, "LFJ1": 1.3, "LFJ0": 1.3}
+# The left thumb is tucked across the palm (THJ4, THJ3 1.0, THJ1 -0.5), below the top of every bottle's
+# body: half-raised (THJ4, THJ3 0.6) it reached up to 4.4 cm above the shorter bodies, into the right
+# fingers twisting the cap, and pressed on them with up to 26 N through the MuJoCo gait on bottles 0-5.
 LEFT_PREGRASP = {
     "FFJ2": 0.2, "FFJ1": 0.2, "FFJ0": 0.2, "MFJ2": 0.2, "MFJ1": 0.2, "MFJ0": 0.2,
     "RFJ2": 0.2, "RFJ1": 0.2, "RFJ0": 0.2, "LFJ2": 0.2, "LFJ1": 0.2, "LFJ0": 0.2,
-    "THJ4": 0.6, "THJ3": 0.6, "THJ1": 0.2, "THJ0": 0.2,
+    "THJ4": 1.0, "THJ3": 1.0, "THJ1": -0.5,
 }  # fmt: skip
 # Joints the right pre-grasp solves for, and their starting guess.
 RIGHT_SOLVED = {

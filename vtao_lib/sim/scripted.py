@@ -44,8 +44,9 @@ class GaitSettings:
 
 
 GAITS = {
-    "pybullet": GaitSettings(GAIT_PERIOD_S, press=1.0, amplitude=1.0),  # 6 of 10 seen bottles honest
-    "mujoco": GaitSettings(0.6, press=0.3, amplitude=-0.3),  # 4 of 10 (README "MuJoCo backend")
+    # honest on the seen bottles, 2 episodes each (results/benchmarks/gait_protocol_{backend}.json)
+    "pybullet": GaitSettings(GAIT_PERIOD_S, press=1.0, amplitude=1.0),  # 12 of 20 (bottles 0-3, 6, 7)
+    "mujoco": GaitSettings(0.6, press=0.3, amplitude=-0.3),  # 16 of 20 (all but bottles 5 and 9)
 }
 
 

@@ -200,6 +200,7 @@ class MujocoScene(SceneBase):
         self.geom_on_cap = self.geom_part == PART_CAP  # [ngeom] bool
         # Python lists: a substep has a handful of contacts, and a loop over them beats numpy's call overhead
         self._is_hand, self._is_part = (self.geom_side > 0).tolist(), (self.geom_part > 0).tolist()
+        self._side = self.geom_side.tolist()  # Python ints: read per contact, every substep
         self.hand_dadr = np.stack([self.right.dadr, self.left.dadr])  # [2, 24]
         self.cap_qadr = m.joint("cap_joint").qposadr[0]
         self.cap_dadr = m.joint("cap_joint").dofadr[0]
@@ -278,6 +279,7 @@ class MujocoScene(SceneBase):
                 tracker,
                 link_forces,
             )
+            tracker.record_hand_contact(self._hand_hand_force())
             self.cap_angle += d_theta
             before = after
         tracker.record_link_force(float(link_forces.max()) / self.substeps)
@@ -330,6 +332,14 @@ class MujocoScene(SceneBase):
             return _NO_PAIRS, _NO_DISTANCES
         pairs = np.array(rows)  # [n, 3]
         return pairs, d.contact.dist[pairs[:, 0]]
+
+    def _hand_hand_force(self) -> float:
+        """Summed normal force (N) of this substep's contacts between a right-hand and a left-hand geom."""
+        d, side = self.d, self._side
+        if not d.ncon:
+            return 0.0
+        ids = [k for k, (g1, g2) in enumerate(d.contact.geom.tolist()) if side[g1] * side[g2] == 2]
+        return float(self._normal_forces(np.array(ids, int)).sum()) if ids else 0.0
 
     def _contacts(self, moving: bool) -> Contacts:
         """This substep's hand-bottle contacts; hand point velocities only when the cap is ``moving``."""

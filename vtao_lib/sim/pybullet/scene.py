@@ -64,12 +64,18 @@ class BottleCapScene(SceneBase):
         self.dt = 1.0 / self.phys.physics_hz
         self._asset_dir = tempfile.TemporaryDirectory(prefix="vtao_assets_")
         self.client = p.connect(p.DIRECT)
+        self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._bottle_urdfs: dict[int, Path] = {}
+        self._build_world()
+
+    def _build_world(self) -> None:
+        """Table and hands, no bottle: the world of a new scene."""
         self._setup_world()
         self.right = self._load_hand("right", floating_base=False)
         self.left = self._load_hand("left", floating_base=True)
         self.bottle_index: int | None = None
         self.bottle_id = -1
-        self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._stepped = False
 
     # ----- construction -------------------------------------------------------------------------------
     def _setup_world(self) -> None:
@@ -91,9 +97,9 @@ class BottleCapScene(SceneBase):
         p.changeDynamics(self.table_id, -1, lateralFriction=self.phys.lateral_friction, physicsClientId=c)
 
     def _load_hand(self, side: str, floating_base: bool) -> Hand:
-        path = write_hand_urdf(
-            side, Path(self._asset_dir.name) / f"{side}_hand.urdf", floating_base=floating_base
-        )
+        path = Path(self._asset_dir.name) / f"{side}_hand.urdf"
+        if not path.is_file():
+            write_hand_urdf(side, path, floating_base=floating_base)
         flags = p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT if self.phys.hand_self_collision else 0
         body = p.loadURDF(str(path), useFixedBase=True, flags=flags, physicsClientId=self.client)
         return Hand(body, side, self)
@@ -106,7 +112,11 @@ class BottleCapScene(SceneBase):
             p.removeBody(self.bottle_id, physicsClientId=self.client)
         bottle = self.bottles[index]
         out = Path(self._asset_dir.name) / bottle.name
-        path = write_bottle_urdf(bottle, out, body_mass=self.phys.bottle_mass, cap_mass=self.phys.cap_mass)
+        path = self._bottle_urdfs.get(index)
+        if path is None:
+            path = self._bottle_urdfs[index] = write_bottle_urdf(
+                bottle, out, body_mass=self.phys.bottle_mass, cap_mass=self.phys.cap_mass
+            )
         self.bottle_id = load_bottle_urdf(
             path,
             fixed_base=self.stage == 1,
@@ -132,9 +142,16 @@ class BottleCapScene(SceneBase):
     def reset(self, rng: np.random.Generator) -> None:
         """Bottle upright at the origin, cap at angle 0, both hands in jittered pre-grasp poses."""
         c = self.client
-        # Forget the last episode's contacts: PyBullet keeps contact manifolds across teleports, and their
-        # impulses warm-start the solver and are what the tactile sensors read. Separating the bodies for
-        # one collision pass drops them, so that an episode depends on its seed alone.
+        # Forget the last episode: PyBullet keeps solver state that no reset call clears (contact manifolds,
+        # and more: with the joint and body states reset exactly, an episode after one that pressed the cap
+        # drifted up to 57 mrad from the same seed's in a fresh scene within 8 steps). So a scene that has
+        # stepped is rebuilt (about 0.1 s), and an episode depends on its seed alone.
+        if self._stepped:
+            index = self.bottle_index
+            p.resetSimulation(physicsClientId=c)
+            self._build_world()
+            self.load_bottle(index)
+        # Separate the bodies for one collision pass, then place them: no contact survives a teleport.
         for k, body in enumerate((self.bottle_id, self.right.body, self.left.body)):
             p.resetBasePositionAndOrientation(body, [0, 0, 10.0 * (k + 1)], [0, 0, 0, 1], physicsClientId=c)
         p.performCollisionDetection(physicsClientId=c)
@@ -198,6 +215,7 @@ class BottleCapScene(SceneBase):
         start = self.cap_angle
         link_forces = new_link_forces()
         before = self._cap_joint_angle()
+        self._stepped = True
         for _ in range(self.substeps):
             p.stepSimulation(physicsClientId=self.client)
             after, cap_speed = self._cap_joint_state()
@@ -209,6 +227,7 @@ class BottleCapScene(SceneBase):
                 d_theta, cap_speed, self._contacts(moving), kicked, axis_point, axis,
                 self.cfg.honesty.slip_tolerance, tracker, link_forces,
             )  # fmt: skip
+            tracker.record_hand_contact(self._hand_hand_force())
             self.cap_angle += d_theta
             before = after
         tracker.record_link_force(float(link_forces.max()) / self.substeps)
@@ -216,6 +235,7 @@ class BottleCapScene(SceneBase):
 
     def step_physics(self, substeps: int) -> None:
         """Bare physics substeps without measurements."""
+        self._stepped = True
         for _ in range(substeps):
             p.stepSimulation(physicsClientId=self.client)
 
@@ -229,6 +249,13 @@ class BottleCapScene(SceneBase):
             axis = self.cap_axis()
             speed += float(np.dot(p.getBaseVelocity(self.bottle_id, physicsClientId=self.client)[1], axis))
         return angle, speed
+
+    def _hand_hand_force(self) -> float:
+        """Summed normal force (N) of this substep's contacts between the right and the left hand."""
+        contacts = p.getContactPoints(
+            bodyA=self.right.body, bodyB=self.left.body, physicsClientId=self.client
+        )
+        return float(sum(contact[9] for contact in contacts))
 
     def _contacts(self, moving: bool) -> Contacts:
         """This substep's hand-bottle contacts; hand point velocities only when the cap is ``moving``."""
