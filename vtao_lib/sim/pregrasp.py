@@ -32,7 +32,7 @@ PAD_SPREAD = 0.011  # m, first and middle fingertips sit this far either side of
 RIGHT_REST = {"RFJ2": 1.3, "RFJ1": 1.3, "RFJ0": 1.3, "LFJ2": 1.3, "LFJ1": 1.3, "LFJ0": 1.3}
 # The left thumb is tucked across the palm (THJ4, THJ3 1.0, THJ1 -0.5), below the top of every bottle's
 # body: half-raised (THJ4, THJ3 0.6) it reached up to 4.4 cm above the shorter bodies, into the right
-# fingers twisting the cap, and pressed on them with up to 26 N through the MuJoCo gait on bottles 0-5.
+# fingers twisting the cap, and pressed on them with up to 37 N through the MuJoCo gait on bottles 0-5.
 LEFT_PREGRASP = {
     "FFJ2": 0.2, "FFJ1": 0.2, "FFJ0": 0.2, "MFJ2": 0.2, "MFJ1": 0.2, "MFJ0": 0.2,
     "RFJ2": 0.2, "RFJ1": 0.2, "RFJ0": 0.2, "LFJ2": 0.2, "LFJ1": 0.2, "LFJ0": 0.2,

@@ -105,15 +105,21 @@ class BottleCapScene(SceneBase):
         return Hand(body, side, self)
 
     def load_bottle(self, index: int) -> None:
-        """Put bottle ``index`` of the set on the table (fixed in stage 1), replacing the current one."""
+        """Put bottle ``index`` of the set on the table (fixed in stage 1), replacing the current one. A scene
+        that has stepped is rebuilt first: PyBullet keeps solver state that no reset call clears (contact
+        manifolds, and more: with the joint and body states reset exactly, an episode after one that pressed
+        the cap drifted up to 57 mrad from the same seed's in a fresh scene within 8 steps). About 0.1 s."""
+        if self._stepped:
+            p.resetSimulation(physicsClientId=self.client)
+            self._build_world()
         if index == self.bottle_index:
             return
         if self.bottle_id >= 0:
             p.removeBody(self.bottle_id, physicsClientId=self.client)
         bottle = self.bottles[index]
-        out = Path(self._asset_dir.name) / bottle.name
         path = self._bottle_urdfs.get(index)
         if path is None:
+            out = Path(self._asset_dir.name) / bottle.name
             path = self._bottle_urdfs[index] = write_bottle_urdf(
                 bottle, out, body_mass=self.phys.bottle_mass, cap_mass=self.phys.cap_mass
             )
@@ -142,19 +148,8 @@ class BottleCapScene(SceneBase):
     def reset(self, rng: np.random.Generator) -> None:
         """Bottle upright at the origin, cap at angle 0, both hands in jittered pre-grasp poses."""
         c = self.client
-        # Forget the last episode: PyBullet keeps solver state that no reset call clears (contact manifolds,
-        # and more: with the joint and body states reset exactly, an episode after one that pressed the cap
-        # drifted up to 57 mrad from the same seed's in a fresh scene within 8 steps). So a scene that has
-        # stepped is rebuilt (about 0.1 s), and an episode depends on its seed alone.
-        if self._stepped:
-            index = self.bottle_index
-            p.resetSimulation(physicsClientId=c)
-            self._build_world()
-            self.load_bottle(index)
-        # Separate the bodies for one collision pass, then place them: no contact survives a teleport.
-        for k, body in enumerate((self.bottle_id, self.right.body, self.left.body)):
-            p.resetBasePositionAndOrientation(body, [0, 0, 10.0 * (k + 1)], [0, 0, 0, 1], physicsClientId=c)
-        p.performCollisionDetection(physicsClientId=c)
+        if self._stepped:  # an episode depends on its seed alone (load_bottle)
+            self.load_bottle(self.bottle_index)
         # PyBullet places the base's centre of mass: put the bottle frame at the origin.
         p.resetBasePositionAndOrientation(
             self.bottle_id, self._bottle_com.tolist(), [0, 0, 0, 1], physicsClientId=c
