@@ -20,6 +20,13 @@ same arm and seed resumes from it. Curves land as they happen under ``--out``/<a
 ``--stage 2`` trains the arm in stage 2 (bottle free) from its stage-1 checkpoint (weights, normaliser), into
 ``<arm>/<seed>/stage2/``; its checkpoint records the stage-1 weights' hash, so new stage-1 weights never
 resume stale stage-2 ones.
+
+``--variant NAME [--encoder PATH]`` trains one of the paper's methods on the arm's design instead of the
+privileged learner (``vtao_lib/study/learner_inputs.py``): the method's inputs, its frozen encoder and its
+features extractor, the arm's actions, training signal and critic; it runs as the arm ``<arm>@<NAME>``.
+
+    python benchmarks/study.py --arm gait_params_guard_asym_ppo_mujoco --variant VTAO \
+        --encoder artifacts/default/pretrain/VTAO/encoder.pt --minutes 60
 """
 
 from __future__ import annotations
@@ -43,10 +50,12 @@ from vtao_lib.config import load_config, to_dict, with_substeps_scaled
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
 from vtao_lib.study.critic_warmup import CriticWarmup
 from vtao_lib.study.demonstrations import clone_into_ppo, record_gait
+from vtao_lib.study.learner_inputs import learner_inputs
 from vtao_lib.study.learners import (
     evaluate_protocol,
     load_learner,
     make_learner,
+    make_normaliser,
     make_vec_env,
     observation_keys,
 )
@@ -159,15 +168,21 @@ class ArmRun:
     """Paths, checkpoint and resume of one (arm, seed, stage) run; stage 2 starts from the stage-1 weights."""
 
     def __init__(
-        self, config: Path, seed: int, out: Path, artifacts: Path, episodes_per_bottle: int, stage: int = 1
+        self,
+        config: Path,
+        seed: int,
+        out: Path,
+        artifacts: Path,
+        episodes_per_bottle: int,
+        stage: int = 1,
+        variant: str | None = None,
+        encoder: Path | None = None,
     ):
-        self.arm, self.seed, self.episodes_per_bottle, self.stage = (
-            config.stem,
-            seed,
-            episodes_per_bottle,
-            stage,
-        )
         self.cfg = load_config(config)
+        self.inputs = learner_inputs(variant, encoder, self.cfg)
+        self.arm = config.stem if variant is None else f"{config.stem}@{self.inputs.variant}"
+        self.seed, self.episodes_per_bottle, self.stage = seed, episodes_per_bottle, stage
+        self.encoder_sha256 = hashlib.sha256(Path(encoder).read_bytes()).hexdigest() if encoder else None
         self.stage1_ckpt = artifacts / self.arm / str(seed)
         self.dir = out / self.arm / str(seed) / ("stage2" if stage == 2 else "")
         self.ckpt = self.stage1_ckpt / ("stage2" if stage == 2 else "")
@@ -188,6 +203,8 @@ class ArmRun:
             "config": to_dict(self.cfg),
             "episodes_per_bottle": self.episodes_per_bottle,
         }
+        if self.inputs.variant is not None:
+            identity |= {"variant": self.inputs.variant, "encoder_sha256": self.encoder_sha256}
         if self.stage == 2:
             weights = (self.stage1_ckpt / "model.zip").read_bytes()
             identity |= {"stage": 2, "stage1_sha256": hashlib.sha256(weights).hexdigest()}
@@ -196,7 +213,9 @@ class ArmRun:
     def build(self):
         """A new learner, or the checkpointed one when its identity matches; CSVs trimmed to it."""
         lc = self.cfg.learnability
-        venv = make_vec_env(self.cfg, self.stage, lc.n_envs, self.seed, training_signal=True)
+        venv = make_vec_env(
+            self.cfg, self.stage, lc.n_envs, self.seed, training_signal=True, inputs=self.inputs
+        )
         state_path = self.ckpt / "state.json"
         state = json.loads(state_path.read_text()) if state_path.exists() else None
         if state is not None and state["identity"] == json.loads(json.dumps(self.identity(), default=float)):
@@ -221,8 +240,8 @@ class ArmRun:
             model = load_learner(self.stage1_ckpt / "model.zip", lc, self.norm)
             model.num_timesteps = 0  # stage 2 counts its own steps
             return model
-        self.norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=lc.gamma)
-        model = make_learner(self.norm, lc, self.seed)
+        self.norm = make_normaliser(venv, lc.gamma)
+        model = make_learner(self.norm, lc, self.seed, self.inputs.policy_kwargs(self.cfg))
         if lc.demo_episodes:
             self.clone_gait(model)
         elif lc.residual_scale > 0 or lc.gait_parameters:
@@ -235,6 +254,8 @@ class ArmRun:
         lc = self.cfg.learnability
         if lc.algorithm != "ppo":
             raise SystemExit(f"learnability.demo_episodes: behaviour cloning is for PPO, not {lc.algorithm}")
+        if self.inputs.variant is not None:
+            raise SystemExit("learnability.demo_episodes: behaviour cloning is for the privileged learner")
         start = time.perf_counter()
         demos = record_gait(self.cfg, self.stage, observation_keys(self.cfg), lc.demo_episodes, DEMO_SEED)
         losses = clone_into_ppo(model, self.norm, demos, lc.demo_epochs, lc.batch_size, self.seed)
@@ -262,7 +283,9 @@ class ArmRun:
     def evaluate_and_checkpoint(self, model, timesteps: int) -> dict:
         seen = list(self.cfg.bottles.seen)
         self.norm.training = False
-        summaries = evaluate_protocol(model, self.norm, self.cfg, self.stage, seen, self.episodes_per_bottle)
+        summaries = evaluate_protocol(
+            model, self.norm, self.cfg, self.stage, seen, self.episodes_per_bottle, self.inputs
+        )
         self.norm.training = True
         row = eval_row(summaries, timesteps, self.train_s / 60)
         append_csv_row(self.dir / "evals.csv", row, EVAL_COLUMNS)
@@ -286,7 +309,7 @@ class ArmRun:
         bottle stay upright, and how many left links hold it? Written to ``stage2_under_stage1.json``."""
         seen = list(self.cfg.bottles.seen)
         self.norm.training = False
-        summaries = evaluate_protocol(model, self.norm, self.cfg, 2, seen, 1)
+        summaries = evaluate_protocol(model, self.norm, self.cfg, 2, seen, 1, self.inputs)
         result = {
             "timesteps": int(model.num_timesteps),
             "episodes": len(summaries),
@@ -305,7 +328,7 @@ class ArmRun:
         unseen = list(self.cfg.bottles.unseen)
         self.norm.training = False
         summaries = evaluate_protocol(
-            model, self.norm, self.cfg, self.stage, unseen, self.episodes_per_bottle
+            model, self.norm, self.cfg, self.stage, unseen, self.episodes_per_bottle, self.inputs
         )
         result = {
             **eval_row(summaries, int(model.num_timesteps), self.train_s / 60),
@@ -340,7 +363,9 @@ class ArmRun:
         if last["timesteps"] != model.num_timesteps:
             raise SystemExit(f"{self.dir / LAST_EVAL} is not of the final policy; rerun the arm first")
         normal = last["episodes"]  # the final evaluation as recorded
-        again = evaluate_protocol(model, self.norm, cfg, self.stage, seen, self.episodes_per_bottle)
+        again = evaluate_protocol(
+            model, self.norm, cfg, self.stage, seen, self.episodes_per_bottle, self.inputs
+        )
         honest = [a["honest_success"] for a in normal]
         kept = [a["honest_success"] and b["honest_success"] for a, b in zip(normal, again, strict=True)]
         return {
@@ -366,6 +391,7 @@ class ArmRun:
         summary = {
             "arm": self.arm,
             "seed": self.seed,
+            "variant": self.inputs.variant,
             "algorithm": self.cfg.learnability.algorithm,
             "backend": self.cfg.env.backend,
             "stage": self.stage,
@@ -404,6 +430,10 @@ def main() -> None:
     arm.add_argument("--arm", help="an arm of config/study/: <arm>.yaml")
     arm.add_argument("--config", help="an arm's profile anywhere (its file name names the arm)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--variant", help="one of the paper's methods on the arm's design (default: privileged)"
+    )
+    parser.add_argument("--encoder", help="the frozen encoder a pre-trained --variant needs (encoder.pt)")
     parser.add_argument("--stage", type=int, choices=(1, 2), default=1, help="2: from the stage-1 weights")
     parser.add_argument("--minutes", type=float, default=40.0, help="training wall-time budget")
     parser.add_argument("--steps", type=int, default=10**9, help="env-step budget")
@@ -423,9 +453,19 @@ def main() -> None:
     )
     args = parser.parse_args()
     config = Path(args.config) if args.config else ROOT / "config" / "study" / f"{args.arm}.yaml"
-    run = ArmRun(
-        config, args.seed, Path(args.out), Path(args.artifacts), args.episodes_per_bottle, args.stage
-    )
+    try:
+        run = ArmRun(
+            config,
+            args.seed,
+            Path(args.out),
+            Path(args.artifacts),
+            args.episodes_per_bottle,
+            args.stage,
+            args.variant,
+            Path(args.encoder) if args.encoder else None,
+        )
+    except (KeyError, ValueError, FileNotFoundError) as err:
+        raise SystemExit(f"{config.stem}: {err}") from err
     model = run.build()
     if run.train_s < 60 * args.minutes and model.num_timesteps < args.steps:
         callback = [StudyCallback(run, 60 * args.minutes, args.steps)]

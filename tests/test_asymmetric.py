@@ -110,3 +110,58 @@ def test_a_checkpoint_loads_after_its_policy_module_moved(tmp_path):
     assert type(loaded.policy) is AsymmetricActorCriticPolicy
     for a, b in zip(model.policy.parameters(), loaded.policy.parameters(), strict=True):
         assert th.equal(a, b)
+
+
+def test_a_methods_extractor_serves_both_networks_with_the_keys_it_does_not_read_after_it():
+    """With Base+Obj's extractor (phi(P) [p] + object_state [9]): the actor's features are that extractor's
+    then the gait phase [3]; the critic's the same then cap_state [4] after the phase; cap_state never
+    moves the action."""
+    import gymnasium as gym
+
+    from vtao_lib.rl.policies import ProprioExtractor
+
+    space = spaces.Dict(
+        {
+            "joint_pos": spaces.Box(-1, 1, (48,), np.float32),
+            "joint_vel": spaces.Box(-1, 1, (48,), np.float32),
+            "object_state": spaces.Box(-1, 1, (9,), np.float32),
+            "gait_phase": spaces.Box(-1, 1, (3,), np.float32),
+            "cap_state": spaces.Box(-1, 1, (4,), np.float32),
+        }
+    )
+
+    class Env(gym.Env):
+        observation_space, action_space = space, spaces.Box(-1, 1, (2,), np.float32)
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            return self.observation_space.sample(), {}
+
+        def step(self, action):
+            return self.observation_space.sample(), 0.0, False, False, {}
+
+    kwargs = {"features_extractor_class": ProprioExtractor, "features_extractor_kwargs": {"proprio_dim": 8}}
+    model = PPO(
+        AsymmetricActorCriticPolicy, DummyVecEnv([Env]), n_steps=8, batch_size=8, policy_kwargs=kwargs
+    )
+    actor, critic = model.policy.pi_features_extractor, model.policy.vf_features_extractor
+    for extractor, appended in ((actor, ("gait_phase",)), (critic, ("cap_state", "gait_phase"))):
+        assert type(extractor.method) is ProprioExtractor and extractor.extra.keys == appended
+        assert set(extractor.method._observation_space.spaces) == {"joint_pos", "joint_vel", "object_state"}
+    assert actor.features_dim == 8 + 9 + 3 and critic.features_dim == 8 + 9 + 4 + 3
+
+    rng = np.random.default_rng(0)
+    obs = {key: th.as_tensor(rng.uniform(-1, 1, (1, *s.shape)), dtype=th.float32) for key, s in space.items()}
+    other = {**obs, "cap_state": -obs["cap_state"]}
+    with th.no_grad():
+        features = critic(obs)  # [1, 17 + 4 + 3]
+        th.testing.assert_close(features[:, :17], critic.method(obs))
+        th.testing.assert_close(features[:, 17:], th.cat([obs["cap_state"], obs["gait_phase"]], dim=1))
+        th.testing.assert_close(actor(obs)[:, 17:], obs["gait_phase"])
+        a, b = (
+            model.policy._predict(obs, deterministic=True),
+            model.policy._predict(other, deterministic=True),
+        )
+        th.testing.assert_close(a, b)
+        assert not th.allclose(model.policy.predict_values(obs), model.policy.predict_values(other))
+    model.learn(16)

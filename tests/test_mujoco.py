@@ -359,3 +359,24 @@ def test_bottle_set_is_shared(mj_env):
     assert [b.name for b in mj_env.scene.bottles] == [
         b.name for b in make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
     ]
+
+
+def test_stage2_a_bottle_spun_about_its_axis_has_not_fallen():
+    """Spun 1.2 rad about its upright axis (1.2 rad of quaternion angle, over fall_tilt's 0.8), the bottle
+    stands: no fall, no termination; its tilt reads 0."""
+    env = _make(stage=2)
+    try:
+        env.reset(seed=0, options={"bottle": 0})
+        scene = env.scene
+        _hands_away(scene)
+        scene.d.qpos[scene.free_qadr + 3 : scene.free_qadr + 7] = [
+            np.cos(0.6),
+            0.0,
+            0.0,
+            np.sin(0.6),
+        ]  # w, x, y, z
+        mujoco.mj_forward(scene.m, scene.d)
+        _, _, terminated, _, info = env.step(np.zeros(46))
+        assert not terminated and not info["bottle_fell"] and info["bottle_tilt"] < 0.01
+    finally:
+        env.close()

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from vtao_lib.config import RewardConfig
 from vtao_lib.sim.rewards import (
+    axis_tilt,
     RewardInputs,
     left_stage1_terms,
     left_stage2_terms,
@@ -134,6 +135,38 @@ def test_quaternion_angle_of_known_rotations():
     # A 90-degree tilt about y.
     y90 = np.array([0.0, math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)])
     assert quaternion_angle(y90, identity) == pytest.approx(math.pi / 2)
+
+
+def _quat_z(angle: float) -> np.ndarray:
+    return np.array([0.0, 0.0, math.sin(angle / 2), math.cos(angle / 2)])
+
+
+def _compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(x, y, z, w) of the rotation a after b, written out (Hamilton product a * b)."""
+    (x1, y1, z1, w1), (x2, y2, z2, w2) = a, b
+    return np.array(
+        [
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        ]
+    )
+
+
+def test_axis_tilt_counts_tipping_and_not_the_spin_about_the_bottles_axis():
+    """A bottle spun 1.2 rad about its upright axis has not tipped (quaternion_angle: 1.2); tipped 0.3 rad
+    about x after that spin, it has tipped 0.3 rad; from a start already tipped 0.2 rad about x, a further
+    0.5 rad about x is 0.5 rad, and a spin about the bottle's own (tipped) axis is none."""
+    identity = np.array([0.0, 0.0, 0.0, 1.0])
+    spun = _quat_z(1.2)
+    assert quaternion_angle(spun, identity) == pytest.approx(1.2)
+    assert axis_tilt(spun, identity) == pytest.approx(0.0, abs=1e-7)
+    assert axis_tilt(_compose(_quat_x(0.3), spun), identity) == pytest.approx(0.3)
+    start = _quat_x(0.2)
+    assert axis_tilt(_quat_x(0.7), start) == pytest.approx(0.5)
+    assert axis_tilt(_compose(start, _quat_z(2.0)), start) == pytest.approx(0.0, abs=1e-7)  # own axis
+    assert axis_tilt(2.0 * _quat_x(0.4), identity) == pytest.approx(0.4)  # not a unit quaternion
 
 
 def test_quaternion_angle_is_the_relative_rotation_from_any_start():

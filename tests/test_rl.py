@@ -96,14 +96,17 @@ def expected_fusion(encoder: FrozenEncoder, raw: dict, i: int) -> np.ndarray:
 
 
 def test_wrapper_features_are_the_encoder_applied_to_the_raw_observations(encoder_path):
+    """h_fs and P of every raw observation (terminal ones too); a passthrough key (an asymmetric critic's
+    cap_state) arrives unchanged."""
     cfg, encoder = tiny_config(), load_encoder(encoder_path)
-    keys = ("rgb", "tactile", "joint_pos", "joint_vel")
+    keys = ("rgb", "tactile", "joint_pos", "joint_vel", "cap_state")
 
     def make():
         return BimanualBottleCapEnv(stage=1, obs_keys=keys, episode_length=3, config=cfg)
 
     recorder = RawRecorder(DummyVecEnv([make, make]))
-    venv = EncoderFeatures(recorder, encoder)
+    venv = EncoderFeatures(recorder, encoder, passthrough=("cap_state",))
+    assert set(venv.observation_space.spaces) == {"fusion", "proprio", "cap_state"}
     assert venv.observation_space["fusion"].shape == (EMBED_DIM,)
     assert venv.observation_space["proprio"].shape == (96,)
     venv.seed(0)
@@ -117,6 +120,7 @@ def test_wrapper_features_are_the_encoder_applied_to_the_raw_observations(encode
             np.testing.assert_allclose(
                 infos[i]["terminal_observation"]["fusion"], expected_fusion(encoder, batched, 0), atol=1e-5
             )
+            np.testing.assert_array_equal(infos[i]["terminal_observation"]["cap_state"], raw["cap_state"])
             terminal_checked += 1
     assert terminal_checked == 2
     for features, raw in pairs:
@@ -125,6 +129,7 @@ def test_wrapper_features_are_the_encoder_applied_to_the_raw_observations(encode
             np.testing.assert_allclose(features["fusion"][i], expected_fusion(encoder, raw, i), atol=1e-5)
             np.testing.assert_array_equal(features["proprio"][i][:48], raw["joint_pos"][i])
             np.testing.assert_array_equal(features["proprio"][i][48:], raw["joint_vel"][i])
+            np.testing.assert_array_equal(features["cap_state"][i], raw["cap_state"][i])
     assert 0 < venv.encoder_seconds < venv.step_seconds and 0 < venv.encoder_share < 1
     venv.close()
 

@@ -253,3 +253,43 @@ def test_behaviour_cloning_fits_the_demonstrated_actions_and_returns():
         value = float(model.policy.predict_values(first)[0, 0])
     assert value == pytest.approx(expected, rel=0.15)
     norm.close()
+
+
+def test_a_paper_method_trains_on_an_arms_design_as_its_own_arm(tmp_path):
+    """``--variant Base+Obj`` on the gait-parameter arm: the method's inputs and extractor, the arm's
+    2-number action and asymmetric critic, recorded as the arm ``<arm>@Base+Obj``; a pre-trained method
+    without its encoder, and an encoder without a method, are refused by name."""
+    config = _tiny_arm(
+        tmp_path,
+        "gait_params_guard_asym_ppo_mujoco.yaml",
+        eval_every=64,
+        n_steps=32,
+        batch_size=16,
+        n_epochs=1,
+        critic_warmup_steps=32,
+    )
+    summary = json.loads(_run(config, tmp_path, 70, "--variant", "Base+Obj").stdout)
+    arm = f"{config.stem}@Base+Obj"
+    assert summary["arm"] == arm and summary["variant"] == "Base+Obj" and summary["timesteps"] >= 70
+    assert list(pd.read_csv(tmp_path / "runs" / arm / "0" / "evals.csv").timesteps) == [0, 64, 70]
+    state = json.loads((tmp_path / "ckpt" / arm / "0" / "state.json").read_text())
+    assert state["identity"]["variant"] == "Base+Obj" and state["identity"]["encoder_sha256"] is None
+
+    from stable_baselines3 import PPO
+
+    from vtao_lib.rl.policies import ProprioExtractor
+
+    model = PPO.load(tmp_path / "ckpt" / arm / "0" / "model.zip", device="cpu")
+    actor = model.policy.pi_features_extractor  # phi(P) + the object state, then the gait's phase
+    assert type(actor.method) is ProprioExtractor and actor.extra.keys == ("gait_phase",)
+    assert model.action_space.shape == (2,)  # the gait's press and amplitude
+    keys = {"joint_pos", "joint_vel", "object_state", "cap_state", "gait_phase"}
+    assert set(model.observation_space.spaces) == keys
+    base = [sys.executable, str(ROOT / "benchmarks" / "study.py"), "--config", str(config), "--steps", "70"]
+    base += ["--out", str(tmp_path / "runs"), "--artifacts", str(tmp_path / "ckpt")]
+    for extra, message in (
+        (["--variant", "VTAO"], "VTAO needs the encoder pre-trained as VTAO"),
+        (["--encoder", str(tmp_path / "encoder.pt")], "needs a --variant"),
+    ):
+        refused = subprocess.run(base + extra, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert refused.returncode != 0 and message in refused.stderr, refused.stderr[-2000:]

@@ -28,28 +28,39 @@ def encoder_inputs(variant_name: str) -> tuple[str, ...]:
     return tuple(key for key, used in uses.items() if used)  # hands: a non-empty tuple is used
 
 
-def encoder_observation(encoder: FrozenEncoder, obs: dict[str, np.ndarray], device) -> dict[str, np.ndarray]:
-    """{"fusion": [B, D], "proprio": [B, 96]} float32 of a batch of raw observations (a dict of [B, ...])."""
+def encoder_observation(
+    encoder: FrozenEncoder, obs: dict[str, np.ndarray], device, passthrough: tuple[str, ...] = ()
+) -> dict[str, np.ndarray]:
+    """{"fusion": [B, D], "proprio": [B, 96]} float32 of a batch of raw observations (a dict of [B, ...]),
+    then the ``passthrough`` keys of ``obs`` unchanged."""
     used = encoder_inputs(encoder.variant)
     inputs = {key: torch.as_tensor(obs[key], device=device) for key in used}
     if "rgb" in inputs:
         inputs["rgb"] = inputs["rgb"].permute(0, 3, 1, 2).float() / 255.0  # [B, S, S, 3] u8 -> [B, 3, S, S]
     fusion = encoder.fusion_features(inputs.get("rgb"), inputs.get("tactile"), inputs.get("joint_pos"))
     proprio = np.concatenate([obs["joint_pos"], obs["joint_vel"]], axis=1)  # [B, 96]
-    return {"fusion": fusion.cpu().numpy().astype(np.float32), "proprio": proprio.astype(np.float32)}
+    features = {"fusion": fusion.cpu().numpy().astype(np.float32), "proprio": proprio.astype(np.float32)}
+    return features | {key: obs[key] for key in passthrough}
 
 
 class EncoderFeatures(VecEnvWrapper):
     """Replace each observation dict by {"fusion": h_fs [D], "proprio": [96]} (terminal observations too).
 
     The wrapped envs must observe what the encoder reads (:func:`encoder_inputs`) plus joint_pos and
-    joint_vel. ``encoder_seconds`` / ``step_seconds`` accumulate the time spent in the encoder and in whole
-    vector steps (``step_async`` to the end of ``step_wait``, encoder included); :attr:`encoder_share` is
-    their ratio.
+    joint_vel. The keys in ``passthrough`` (e.g. an asymmetric critic's ``cap_state``) are copied through
+    unchanged after the two. ``encoder_seconds`` / ``step_seconds`` accumulate the time spent in the
+    encoder and in whole vector steps (``step_async`` to the end of ``step_wait``, encoder included);
+    :attr:`encoder_share` is their ratio.
     """
 
-    def __init__(self, venv: VecEnv, encoder: FrozenEncoder, device: str | torch.device = "cpu"):
-        needed = {*encoder_inputs(encoder.variant), "joint_pos", "joint_vel"}
+    def __init__(
+        self,
+        venv: VecEnv,
+        encoder: FrozenEncoder,
+        device: str | torch.device = "cpu",
+        passthrough: tuple[str, ...] = (),
+    ):
+        needed = {*encoder_inputs(encoder.variant), "joint_pos", "joint_vel", *passthrough}
         missing = sorted(needed - set(venv.observation_space.spaces))
         if missing:
             raise ValueError(f"the envs lack {missing}, which the encoder of {encoder.variant} needs")
@@ -57,10 +68,11 @@ class EncoderFeatures(VecEnvWrapper):
             {
                 "fusion": spaces.Box(-np.inf, np.inf, (encoder.embed_dim,), np.float32),
                 "proprio": spaces.Box(-np.inf, np.inf, (PROPRIO_DIM,), np.float32),
+                **{key: venv.observation_space[key] for key in passthrough},
             }
         )
         super().__init__(venv, observation_space=space)
-        self.encoder, self.device = encoder, torch.device(device)
+        self.encoder, self.device, self.passthrough = encoder, torch.device(device), tuple(passthrough)
         self.encoder_seconds = self.step_seconds = 0.0
         self._step_start = 0.0
 
@@ -74,12 +86,13 @@ class EncoderFeatures(VecEnvWrapper):
 
     def _features(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         start = time.perf_counter()
-        features = encoder_observation(self.encoder, obs, self.device)
+        features = encoder_observation(self.encoder, obs, self.device, self.passthrough)
         self.encoder_seconds += time.perf_counter() - start
         return features
 
     def reset(self) -> dict[str, np.ndarray]:
-        return encoder_observation(self.encoder, self.venv.reset(), self.device)  # not timed: not a step
+        obs = self.venv.reset()
+        return encoder_observation(self.encoder, obs, self.device, self.passthrough)  # not timed: not a step
 
     def step_async(self, actions: np.ndarray) -> None:
         self._step_start = time.perf_counter()

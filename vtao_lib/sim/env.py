@@ -12,7 +12,8 @@ held targets instead (observe them with the ``joint_targets`` key), and ``action
 the targets follow (``sim/targets.py``).
 
 Episodes are truncated after ``episode_length`` steps. Stage 2 terminates when the bottle tips over
-(tilt > ``fall_tilt``) or is pushed away (> ``fall_distance``). Any non-finite physics state terminates
+(its axis tilted > ``fall_tilt``; a spin about its own axis is not a fall) or is pushed away
+(> ``fall_distance``). Any non-finite physics state terminates
 the episode with ``info["physics_error"] = True``. Success: cap turned more than 4 rad; an honest success
 also needs >= 80 % of the rotation explained by a touching hand point, penetration < 5 mm and contact
 forces < 20 N over the episode (``honesty.py``).
@@ -36,7 +37,7 @@ from vtao_lib.config import Config, load_config
 from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty, honest_success
-from vtao_lib.sim.rewards import RewardInputs, quaternion_angle, reward_terms
+from vtao_lib.sim.rewards import RewardInputs, axis_tilt, quaternion_angle, reward_terms
 from vtao_lib.sim.targets import smoothed_action
 
 OBS_KEYS = (
@@ -148,15 +149,15 @@ class BimanualBottleCapEnv(gym.Env):
         physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(
             self.scene.cap_angle
         )
-        fell = self.stage == 2 and (
-            quantities.d_qua > self.cfg.fall_tilt or quantities.d_o2i > self.cfg.fall_distance
-        )
+        tilt = axis_tilt(self.scene.bottle_pose()[1], self.scene.initial_bottle_orn)
+        fell = self.stage == 2 and (tilt > self.cfg.fall_tilt or quantities.d_o2i > self.cfg.fall_distance)
         cut = self.training_signal and self.cfg.training_signal.terminate_on_break and honesty_break
         terminated = bool(physics_error or fell or cut)
         truncated = self.t >= self.episode_length
         info = self._info(quantities, terms, measured.tracker)
         info["physics_error"] = physics_error
         info["bottle_fell"] = bool(fell)
+        info["bottle_tilt"] = tilt
         info["honesty_break"] = honesty_break
         info["left_links_on_body"] = quantities.n_con
         if terminated or truncated:
@@ -249,6 +250,7 @@ class BimanualBottleCapEnv(gym.Env):
             "peak_cap_speed": ep.peak_cap_speed,
             "max_hand_contact_force": ep.max_hand_contact_force,
             "bottle_fell": info["bottle_fell"],
+            "bottle_tilt": info["bottle_tilt"],
             "honesty_break": info["honesty_break"],
             "left_links_on_body": info["left_links_on_body"],
             "physics_error": info["physics_error"],

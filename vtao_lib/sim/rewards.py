@@ -28,7 +28,7 @@ class RewardInputs:
     d_fz: float  # m, mean |z| distance of the right fingertips to the cap's top surface
     d_h2t: float  # m, left palm to its stage-2 target p_t
     d_o2i: float  # m, bottle displacement from its initial position
-    d_qua: float  # rad, bottle tilt from its initial orientation (see ``quaternion_angle``)
+    d_qua: float  # rad, bottle rotation from its initial orientation, spin included (``quaternion_angle``)
 
 
 def left_stage1_terms(d_h2b: float, n_con: int, rc: RewardConfig) -> dict[str, float]:
@@ -82,3 +82,14 @@ def reward_terms(stage: int, q: RewardInputs, rc: RewardConfig) -> dict[str, flo
     else:
         raise ValueError(f"stage: expected 1 or 2, got {stage!r}")
     return {**left, **right_terms(q.a_c, q.v_c, q.c_flag, q.d_fz, rc)}
+
+
+def axis_tilt(q_bot: np.ndarray, q_ini: np.ndarray) -> float:
+    """The angle (rad) between the bottle's axis (its +z) now and initially: how far it tipped, without the
+    spin about its own axis that ``quaternion_angle`` also counts. Quaternions (x, y, z, w)."""
+
+    def axis(q: np.ndarray) -> np.ndarray:  # [3] third column of the rotation matrix of q
+        x, y, z, w = np.asarray(q, dtype=np.float64) / np.linalg.norm(q)
+        return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+    return math.acos(min(max(float(axis(q_bot) @ axis(q_ini)), -1.0), 1.0))

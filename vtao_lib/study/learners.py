@@ -1,7 +1,9 @@
 """A learner on the privileged state (joint_pos, joint_vel, object_state): does the task learn at all?
 
 This is the learnability check of the simulated task (benchmarks/learnability.py), not one of the paper's
-methods: the paper's policies never see the object state (except the Base+Obj baseline).
+methods: the paper's policies never see the object state (except the Base+Obj baseline). Every function
+takes ``inputs`` (``study/learner_inputs.py``) to train and evaluate one of the paper's methods on an arm's
+design instead.
 """
 
 from __future__ import annotations
@@ -20,21 +22,31 @@ from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.study.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
 from vtao_lib.study.gait_parameters import GaitParameters
+from vtao_lib.study.learner_inputs import LearnerInputs, normalised_keys
 from vtao_lib.study.residual import GaitResidual, learner_gait
 
-PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
+PRIVILEGED = LearnerInputs()
 
 
-def observation_keys(cfg: Config) -> tuple[str, ...]:
-    """What the learner's envs observe: the privileged state, the held joint targets when actions move them
-    (relative targets: the policy must know where they are), and the critic's ``cap_state`` when the learner
-    has an asymmetric critic (``learnability.asymmetric_critic``)."""
+def observation_keys(cfg: Config, inputs: LearnerInputs = PRIVILEGED) -> tuple[str, ...]:
+    """What the learner's envs observe: the privileged state (or the method's keys), the held joint targets
+    when actions move them (relative targets: the policy must know where they are), and the critic's
+    ``cap_state`` when the learner has an asymmetric critic (``learnability.asymmetric_critic``)."""
     relative = ("joint_targets",) if cfg.env.physics.target_mode == "relative" else ()
-    return PRIVILEGED_KEYS + relative + (CRITIC_ONLY_KEYS if cfg.learnability.asymmetric_critic else ())
+    if relative and inputs.variant is not None:
+        raise ValueError(f"relative targets: the inputs of {inputs.variant} do not hold the joint targets")
+    critic = CRITIC_ONLY_KEYS if cfg.learnability.asymmetric_critic else ()
+    return inputs.env_keys(cfg) + relative + critic
 
 
 def learner_env(
-    cfg: Config, stage: int, bottles="seen", training_signal: bool = False, extra_obs_keys=(), **kwargs
+    cfg: Config,
+    stage: int,
+    bottles="seen",
+    training_signal: bool = False,
+    extra_obs_keys=(),
+    inputs: LearnerInputs = PRIVILEGED,
+    **kwargs,
 ) -> gym.Env:
     """One env as the learner sees it: its observation keys (and ``extra_obs_keys``, e.g. for a figure), and
     the gait under a residual policy when ``learnability.residual_scale`` > 0 (``study/residual.py``), or
@@ -42,7 +54,7 @@ def learner_env(
     env = BimanualBottleCapEnv(
         stage=stage,
         bottles=bottles,
-        obs_keys=tuple(dict.fromkeys((*observation_keys(cfg), *extra_obs_keys))),
+        obs_keys=tuple(dict.fromkeys((*observation_keys(cfg, inputs), *extra_obs_keys))),
         config=cfg,
         training_signal=training_signal,
         **kwargs,
@@ -53,9 +65,9 @@ def learner_env(
     return GaitResidual(env, cfg.env, learner_gait(cfg), lc.residual_scale) if lc.residual_scale > 0 else env
 
 
-def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: bool):
+def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: bool, inputs: LearnerInputs):
     def make():
-        env = learner_env(cfg, stage, bottles, training_signal)
+        env = learner_env(cfg, stage, bottles, training_signal, inputs=inputs)
         env.reset(seed=seed)
         return env
 
@@ -63,29 +75,47 @@ def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: b
 
 
 def make_vec_env(
-    cfg: Config, stage: int, n_envs: int, seed: int, bottles="seen", training_signal: bool = False
+    cfg: Config,
+    stage: int,
+    n_envs: int,
+    seed: int,
+    bottles="seen",
+    training_signal: bool = False,
+    inputs: LearnerInputs = PRIVILEGED,
 ) -> VecEnv:
     """n_envs workers (subprocesses when more than one), each seeded differently; ``training_signal``
-    turns on the config's honesty-aware training (``env.training_signal``) in every worker."""
-    fns = [_env_factory(cfg, stage, bottles, seed + k, training_signal) for k in range(n_envs)]
+    turns on the config's honesty-aware training (``env.training_signal``) in every worker; the workers'
+    observations through the method's encoder when ``inputs`` has one."""
+    fns = [_env_factory(cfg, stage, bottles, seed + k, training_signal, inputs) for k in range(n_envs)]
     venv = SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns)
     venv.seed(seed)
-    return venv
+    return inputs.wrap(venv)
 
 
-def make_learner(venv: VecEnv, lc: LearnabilityConfig, seed: int) -> BaseAlgorithm:
-    """The config's learner (``lc.algorithm``: PPO or SAC) with its learnability settings."""
+def make_normaliser(venv: VecEnv, gamma: float) -> VecNormalize:
+    """Running standardisation of the observations (images excepted) and of the rewards."""
+    keys = normalised_keys(venv.observation_space)
+    return VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma, norm_obs_keys=keys)
+
+
+def make_learner(
+    venv: VecEnv, lc: LearnabilityConfig, seed: int, extractor: dict | None = None
+) -> BaseAlgorithm:
+    """The config's learner (``lc.algorithm``: PPO or SAC) with its learnability settings; ``extractor``:
+    a method's features extractor (``LearnerInputs.policy_kwargs``), else the state is flattened."""
     common = {"seed": seed, "device": "cpu", "verbose": 0}
+    extractor = extractor or {}
+    if extractor and not lc.asymmetric_critic:
+        raise ValueError("a method's inputs on a study arm need learnability.asymmetric_critic: true")
     if lc.algorithm == "sac":
         policy = AsymmetricSACPolicy if lc.asymmetric_critic else "MultiInputPolicy"
         sac = {
             key: getattr(lc, key) for key in ("buffer_size", "learning_starts", "batch_size", "learning_rate")
         }
-        return SAC(
-            policy, venv, gamma=lc.gamma, policy_kwargs={"net_arch": list(lc.net_arch)}, **sac, **common
-        )
+        kwargs = {"net_arch": list(lc.net_arch), **extractor}
+        return SAC(policy, venv, gamma=lc.gamma, policy_kwargs=kwargs, **sac, **common)
     policy = AsymmetricActorCriticPolicy if lc.asymmetric_critic else "MultiInputPolicy"
-    kwargs = {"net_arch": list(lc.net_arch), "log_std_init": lc.log_std_init}
+    kwargs = {"net_arch": list(lc.net_arch), "log_std_init": lc.log_std_init, **extractor}
     return PPO(
         policy, venv, **ppo_settings(lc), target_kl=lc.target_kl or None, policy_kwargs=kwargs, **common
     )
@@ -99,10 +129,17 @@ def load_learner(path: str | Path, lc: LearnabilityConfig, env: VecEnv | None = 
     return algo.load(str(path), env=env, device="cpu", custom_objects=custom)
 
 
-def policy_action(model: BaseAlgorithm, norm: VecNormalize, obs: dict[str, np.ndarray]) -> np.ndarray:
-    """The deterministic action [46] of a policy trained behind ``norm`` for one env's observation."""
-    batch = {key: value[None] for key, value in obs.items()}  # [1, ...] per key
-    action, _ = model.predict(norm.normalize_obs(batch), deterministic=True)
+def policy_action(
+    model: BaseAlgorithm,
+    norm: VecNormalize,
+    obs: dict[str, np.ndarray],
+    inputs: LearnerInputs = PRIVILEGED,
+) -> np.ndarray:
+    """The deterministic action (the env's action shape) of a policy trained behind ``norm`` for one env's
+    observation (keys the policy does not take, e.g. a figure's, are left out)."""
+    features = inputs.features({key: value[None] for key, value in obs.items()})  # [1, ...] per key
+    seen = {key: features[key] for key in model.observation_space.spaces}
+    action, _ = model.predict(norm.normalize_obs(seen), deterministic=True)
     return np.asarray(action)[0]
 
 
@@ -114,9 +151,11 @@ def evaluate(
     episodes: int,
     seed: int,
     bottles="seen",
+    inputs: LearnerInputs = PRIVILEGED,
 ):
     """Deterministic episodes in one env; returns their summaries (see the env's ``episode_summary``)."""
-    return run_episodes(model, norm, cfg, stage, bottles, [(seed + k, None) for k in range(episodes)])
+    resets = [(seed + k, None) for k in range(episodes)]
+    return run_episodes(model, norm, cfg, stage, bottles, resets, inputs)
 
 
 def run_episodes(
@@ -126,16 +165,17 @@ def run_episodes(
     stage: int,
     bottles,
     resets: list[tuple[int, dict | None]],
+    inputs: LearnerInputs = PRIVILEGED,
 ) -> list[dict]:
     """One deterministic episode per (reset seed, reset options) in one env; their summaries."""
-    env = learner_env(cfg, stage, bottles)
+    env = learner_env(cfg, stage, bottles, inputs=inputs)
     summaries = []
     try:
         for seed, options in resets:
             obs, _ = env.reset(seed=seed, options=options)
             done = False
             while not done:
-                obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs))
+                obs, _, terminated, truncated, info = env.step(policy_action(model, norm, obs, inputs))
                 done = terminated or truncated
             summaries.append(info["episode_summary"])
     finally:
@@ -153,21 +193,25 @@ def evaluate_protocol(
     stage: int,
     bottles: list[int],
     episodes_per_bottle: int,
+    inputs: LearnerInputs = PRIVILEGED,
 ) -> list[dict]:
     """Deterministic episodes of every bottle at the study's fixed reset seeds; their summaries."""
     resets = [(EVAL_SEED + 100 * b + k, {"bottle": b}) for b in bottles for k in range(episodes_per_bottle)]
-    return run_episodes(model, norm, cfg, stage, bottles, resets)
+    return run_episodes(model, norm, cfg, stage, bottles, resets, inputs)
 
 
 def rollout_frames(
-    model: BaseAlgorithm, norm: VecNormalize, cfg: Config, stage: int, n_frames: int, seed: int
+    model: BaseAlgorithm,
+    norm: VecNormalize,
+    cfg: Config,
+    stage: int,
+    n_frames: int,
+    seed: int,
+    inputs: LearnerInputs = PRIVILEGED,
 ) -> list[dict]:
     """One deterministic episode on a seen bottle: ``n_frames`` evenly spaced frames with their tactile
     readout (``vtao_lib.rl.rollout.record_frames``; rendered at 96 px, whatever the learner observes)."""
-    env = learner_env(cfg, stage, image_size=96, render_mode="rgb_array", extra_obs_keys=("tactile",))
-    policy_keys = tuple(model.observation_space.spaces)
-
-    def act(obs: dict[str, np.ndarray]) -> np.ndarray:
-        return policy_action(model, norm, {key: obs[key] for key in policy_keys})
-
-    return record_frames(env, act, n_frames, seed)
+    env = learner_env(
+        cfg, stage, image_size=96, render_mode="rgb_array", extra_obs_keys=("tactile",), inputs=inputs
+    )
+    return record_frames(env, lambda obs: policy_action(model, norm, obs, inputs), n_frames, seed)
