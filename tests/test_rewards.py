@@ -8,8 +8,8 @@ from scipy.spatial.transform import Rotation
 
 from vtao_lib.config import RewardConfig
 from vtao_lib.sim.rewards import (
-    axis_tilt,
     RewardInputs,
+    axis_tilt,
     left_stage1_terms,
     left_stage2_terms,
     quaternion_angle,
