@@ -24,7 +24,8 @@ from scipy.spatial.transform import Rotation
 
 from vtao_lib.config import Config, load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
-from vtao_lib.sim.scripted import GaitSettings, backend_gait
+from vtao_lib.sim.pinch_gait import scripted_actions
+from vtao_lib.sim.scripted import GaitSettings
 from vtao_lib.study.learners import EVAL_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,18 +40,18 @@ def gait_episodes(
     cfg: Config, episodes_per_bottle: int, settings: GaitSettings | None = None, stage: int = 1
 ) -> list[dict]:
     """Summaries (``SUMMARY_KEYS``; in stage 2 also ``STAGE2_KEYS`` and the bottle's final tilt and turn
-    about its axis, rad) of the gait's episodes on the seen bottles, with ``settings`` (default: the
-    backend's), at the study's reset seeds."""
+    about its axis, rad) of the scripted twist's episodes on the seen bottles (the fingertip gait with
+    ``settings``, default the backend's; the pinch twist under ``env.right_pregrasp: pinch``), at the
+    study's reset seeds."""
     bottles = list(cfg.bottles.seen)
     env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=("joint_pos",), config=cfg)
-    gait = backend_gait(cfg.env, env.episode_length, settings)  # [T, 46]
     keys = SUMMARY_KEYS + (STAGE2_KEYS if stage == 2 else ())
     episodes = []
     try:
         for bottle in bottles:
             for k in range(episodes_per_bottle):
                 env.reset(seed=EVAL_SEED + 100 * bottle + k, options={"bottle": bottle})
-                for action in gait:
+                for action in scripted_actions(env, settings):  # [T, 46]
                     *_, terminated, truncated, info = env.step(action)
                     if terminated or truncated:
                         break

@@ -244,8 +244,8 @@ class ArmRun:
         model = make_learner(self.norm, lc, self.seed, self.inputs.policy_kwargs(self.cfg))
         if lc.demo_episodes:
             self.clone_gait(model)
-        elif lc.residual_scale > 0 or lc.gait_parameters:
-            # the untrained policy plays (nearly) the gait (of the ranges' midpoints)
+        elif lc.residual_scale > 0 or lc.gait_parameters or lc.left_only:
+            # the untrained policy plays (nearly) the gait (of the ranges' midpoints; the left pre-grasp)
             self.evaluate_and_checkpoint(model, 0)
         return model
 

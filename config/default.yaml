@@ -14,6 +14,7 @@ env:
   init_base_noise: 0.01        # m
   fall_tilt: 0.8               # rad; stage 2 ends when the bottle tips further
   fall_distance: 0.15          # m; stage 2 ends when the bottle is pushed further
+  right_pregrasp: fingertips   # or pinch: the thumb opposed to two fingers (README "The pinch twist")
   physics:
     physics_hz: 480            # see README "Physics settings": 240 Hz lets fast fingers spin the cap
     control_hz: 15             # 32 substeps; at 30 Hz PPO found no twist in 113k steps (README)
@@ -113,6 +114,7 @@ learnability:
   residual_scale: 0.0          # > 0: a residual policy on the scripted gait (study/residual.py)
   gait_period_s: 0.0           # the learners' gait cycle; 0: the backend's (sim/scripted.GAITS)
   gait_parameters: false       # true: the action is the gait's press and amplitude (study/gait_parameters.py)
+  left_only: false             # true: the policy is the left hand's, the right plays the scripted twist (study/left_policy.py)
   gait_press_range: [0.22, 0.38]      # the MuJoCo gait's 0.3 at the midpoint; 0.15 turns no cap, 0.5 turns them backwards
   gait_amplitude_range: [-0.4, -0.2]  # its -0.3 at the midpoint (results/benchmarks/gait_sweep_mujoco.json)
   critic_warmup_steps: 0       # PPO: env steps whose updates train only the critic (study/critic_warmup.py)

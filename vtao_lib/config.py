@@ -156,6 +156,10 @@ class EnvConfig:
     init_base_noise: float = _f(lo=0.0, hi=0.1, doc="uniform jitter of the left base position, m")
     fall_tilt: float = _f(lo=0.05, hi=3.2, doc="stage 2 terminates when the bottle tilts beyond, rad")
     fall_distance: float = _f(lo=0.01, hi=2.0, doc="stage 2 terminates when the bottle moves farther, m")
+    right_pregrasp: str = _f(
+        choices=("fingertips", "pinch"),
+        doc="right hand's start: fingertips on the cap's far side, or a pinch",
+    )
     physics: PhysicsConfig
     mujoco: MujocoConfig
     reward: RewardConfig
@@ -202,6 +206,7 @@ class LearnabilityConfig:
         lo=0.0, doc="the gait's cycle (s) under a residual or gait-parameter policy; 0: the backend's"
     )
     gait_parameters: bool = _f(doc="the policy's action is the gait's press and amplitude (2 numbers)")
+    left_only: bool = _f(doc="the policy acts on the left hand only; the right plays the scripted twist")
     gait_press_range: list = _f(doc="[lo, hi] of the gait's press (J2 action) under gait_parameters")
     gait_amplitude_range: list = _f(doc="[lo, hi] of the gait's sweep amplitude (J3 action)")
     critic_warmup_steps: int = _f(lo=0, doc="PPO: env steps whose updates train the critic only")

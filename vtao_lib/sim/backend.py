@@ -101,6 +101,10 @@ class SceneBase:
         """Bottle frame origin [3] (bottom centre, m) and rotation [3, 3] (world)."""
         raise NotImplementedError
 
+    def right_home(self) -> tuple[np.ndarray, np.ndarray]:
+        """The right pre-grasp of the current bottle: joint angles [24] and forearm position [3] (world)."""
+        return self._right_pregrasp[self.bottle_index]
+
     def cap_axis(self) -> np.ndarray:
         """World direction of the cap joint axis (the bottle's +z)."""
         return self.bottle_frame()[1][:, 2]

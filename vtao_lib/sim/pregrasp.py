@@ -4,9 +4,13 @@ Right hand (fixed base, fingers down, palm toward the person): the first and mid
 beside the cap on its far side (+x) at its mid-height, a few millimetres off its surface; the thumb is
 aimed at the near side but, shorter than the fingers, ends above the cap (its height is weighted down in
 the fit). Turning the cap is then a matter of pressing the fingertips and moving them sideways
-(abduction, J3). Left hand (floating base, fingers forward, palm toward the
-bottle): its palm faces the body 6 cm off its surface (the paper's stage-2 target offset), its thumb
-tucked across the palm, out of the right fingers' way.
+(abduction, J3). The right *pinch* (``env.right_pregrasp: pinch``) opposes the thumb to them instead, as a
+person holds a cap from above: the thumb tip on the cap's near side, the first and middle fingertips on its
+far side, all three at its mid-height (the wrist flexed, the fingers' middle joints bent); its twist
+(``sim/pinch_gait.py``) squeezes and turns the three contacts together about the cap's axis, a couple
+without a net sideways push. Left hand (floating base, fingers forward, palm toward the bottle): its palm
+faces the body 6 cm off its surface (the paper's stage-2 target offset), its thumb tucked across the
+palm, out of the right fingers' way.
 """
 
 from __future__ import annotations
@@ -100,3 +104,88 @@ def solve_right_pregrasp(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
     x0 = np.clip(np.concatenate([guess, base0]), lo + 1e-6, hi - 1e-6)
     sol = least_squares(residuals, x0, bounds=(lo, hi), xtol=1e-10, ftol=1e-10)
     return _full_q(sol.x[: len(_SOLVED)]), sol.x[len(_SOLVED) :]
+
+
+# ----- the pinch ----------------------------------------------------------------------------------------
+PINCH_SOLVED = (
+    "WRJ1", "WRJ0", "FFJ3", "FFJ2", "FFJ1", "MFJ3", "MFJ2", "MFJ1", "THJ4", "THJ3", "THJ2", "THJ1", "THJ0",
+)  # fmt: skip
+PINCH_FINGERS = PINCH_SOLVED[2:]  # what the twist moves; the wrist and forearm stay where the pinch put them
+PINCH_STARTS = 8  # random starting guesses of the pinch fit (seeded: the same pose every time)
+_PINCH = [JOINT_NAMES.index(n) for n in PINCH_SOLVED]
+_PINCH_FINGERS = [JOINT_NAMES.index(n) for n in PINCH_FINGERS]
+
+
+def right_pinch_targets(bottle: Bottle, turn: float = 0.0, gap: float = FINGERTIP_CLEARANCE) -> np.ndarray:
+    """[3, 3] world targets of the thumb, first and middle fingertip centres of the pinch (bottle at the
+    origin): the thumb opposite the two fingers, at the cap's mid-height, ``gap`` off its surface (< 0:
+    pressed into it), all three turned by ``turn`` rad about the cap's axis (counter-clockwise unscrews)."""
+    rho = bottle.cap_radius + FINGERTIP_RADIUS + gap
+    z = bottle.cap_joint_xyz[2] + 0.5 * bottle.cap_height
+    spread = np.arcsin(min(PAD_SPREAD / rho, 0.9))
+    angles = np.array([np.pi, spread, -spread]) + turn
+    return np.stack([rho * np.cos(angles), rho * np.sin(angles), np.full(3, z)], axis=1)
+
+
+def _right_tips(q: np.ndarray, base: np.ndarray) -> np.ndarray:
+    return base + keypoints(q, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T  # [3, 3] world
+
+
+def _with_coupled(q: np.ndarray) -> np.ndarray:
+    for j1, j0 in _COUPLED_TO.items():
+        q[j0] = q[j1]
+    return q
+
+
+def solve_right_pinch(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles [24] and forearm world position [3] of the pinch (:func:`right_pinch_targets`): the
+    best of ``PINCH_STARTS`` seeded fits of the wrist, finger and thumb joints and the forearm position."""
+    targets = right_pinch_targets(bottle)  # [3, 3]
+    _, reference = solve_right_pregrasp(bottle)  # the forearm starts from the fingertip pre-grasp's
+    lo = np.concatenate([JOINT_LIMITS[_PINCH, 0], reference - 0.15])
+    hi = np.concatenate([JOINT_LIMITS[_PINCH, 1], reference + 0.15])
+    n = len(_PINCH)
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        q = joint_vector(RIGHT_REST)
+        q[_PINCH] = x[:n]
+        return np.concatenate([(_right_tips(_with_coupled(q), x[n:]) - targets).ravel(), 0.002 * x[:n]])
+
+    best = None
+    for start in range(PINCH_STARTS):
+        guess = np.random.default_rng(start).uniform(JOINT_LIMITS[_PINCH, 0], JOINT_LIMITS[_PINCH, 1]) * 0.6
+        x0 = np.clip(np.concatenate([guess, reference]), lo + 1e-6, hi - 1e-6)
+        sol = least_squares(residuals, x0, bounds=(lo, hi))
+        if best is None or sol.cost < best.cost:
+            best = sol
+    q = joint_vector(RIGHT_REST)
+    q[_PINCH] = best.x[:n]
+    return _with_coupled(q), best.x[n:]
+
+
+def pinch_pose(home: np.ndarray, base: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """[24] the pinch ``home`` [24] (forearm at ``base``) with its finger and thumb joints refitted so that
+    the three tips reach ``targets`` [3, 3] (the wrist kept)."""
+    lo, hi = JOINT_LIMITS[_PINCH_FINGERS, 0], JOINT_LIMITS[_PINCH_FINGERS, 1]
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        q = home.copy()
+        q[_PINCH_FINGERS] = x
+        return np.concatenate(
+            [(_right_tips(_with_coupled(q), base) - targets).ravel(), 0.002 * (x - home[_PINCH_FINGERS])]
+        )
+
+    sol = least_squares(residuals, np.clip(home[_PINCH_FINGERS], lo + 1e-6, hi - 1e-6), bounds=(lo, hi))
+    q = home.copy()
+    q[_PINCH_FINGERS] = sol.x
+    return _with_coupled(q)
+
+
+RIGHT_PREGRASPS = {"fingertips": solve_right_pregrasp, "pinch": solve_right_pinch}
+
+
+def right_pregrasp(bottle: Bottle, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """The right pre-grasp of ``kind`` (``env.right_pregrasp``): joint angles [24], forearm position [3]."""
+    if kind not in RIGHT_PREGRASPS:
+        raise ValueError(f"env.right_pregrasp: expected one of {sorted(RIGHT_PREGRASPS)}, got {kind!r}")
+    return RIGHT_PREGRASPS[kind](bottle)

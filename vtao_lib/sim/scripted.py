@@ -85,9 +85,17 @@ def gait_rows(
     phase = (t % period) / period  # [n] in [0, 1)
     forward = phase < 0.5
     sweep = np.where(forward, amplitude - 4 * amplitude * phase, -amplitude + 4 * amplitude * (phase - 0.5))
-    actions = np.zeros((len(t), ACTION_DIM))
+    actions = left_rows(t, steps, approach)
     actions[:, [RIGHT[j] for j in PRESSING_FINGERS]] = np.where(forward, press, -0.6)[:, None]
     actions[:, [RIGHT[j] for j in SWEEPING_FINGERS]] = sweep[:, None]
+    return actions
+
+
+def left_rows(t: np.ndarray, steps: int, approach: float = -0.8) -> np.ndarray:
+    """[n, 46] actions at control steps ``t`` [n] with the left hand's part of the gait (its base moves
+    ``approach`` toward the bottle and its fingers close, both over the first third of the episode) and
+    every other component 0."""
+    actions = np.zeros((len(t), ACTION_DIM))
     ramp = np.minimum((t + 1) / max(steps // 3, 1), 1.0)  # [n] 0 -> 1 over the first third
     actions[:, LEFT_BASE_Y] = approach * ramp
     actions[:, [LEFT[j] for j in LEFT_CLOSING]] = 0.6 * ramp[:, None]

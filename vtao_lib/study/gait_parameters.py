@@ -32,7 +32,7 @@ class GaitParameters(GaitClock):
     current step with the press and amplitude the policy's [2] action chooses."""
 
     def __init__(self, env: gym.Env, env_cfg: EnvConfig, gait: GaitSettings, lc: LearnabilityConfig):
-        super().__init__(env, env_cfg, gait)
+        super().__init__(env, env_cfg, gait.period_s)
         self.press_range, self.amplitude_range = lc.gait_press_range, lc.gait_amplitude_range
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
 

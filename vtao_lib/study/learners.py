@@ -23,6 +23,7 @@ from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.study.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
 from vtao_lib.study.gait_parameters import GaitParameters
 from vtao_lib.study.learner_inputs import LearnerInputs, normalised_keys
+from vtao_lib.study.left_policy import LeftHandPolicy
 from vtao_lib.study.residual import GaitResidual, learner_gait
 
 PRIVILEGED = LearnerInputs()
@@ -50,7 +51,8 @@ def learner_env(
 ) -> gym.Env:
     """One env as the learner sees it: its observation keys (and ``extra_obs_keys``, e.g. for a figure), and
     the gait under a residual policy when ``learnability.residual_scale`` > 0 (``study/residual.py``), or
-    the gait's settings as the action with ``learnability.gait_parameters`` (``study/gait_parameters.py``)."""
+    the gait's settings as the action with ``learnability.gait_parameters`` (``study/gait_parameters.py``), or
+    the left hand's part alone with ``learnability.left_only`` (``study/left_policy.py``)."""
     env = BimanualBottleCapEnv(
         stage=stage,
         bottles=bottles,
@@ -60,6 +62,8 @@ def learner_env(
         **kwargs,
     )
     lc = cfg.learnability
+    if lc.left_only:
+        return LeftHandPolicy(env, cfg.env)
     if lc.gait_parameters:
         return GaitParameters(env, cfg.env, learner_gait(cfg), lc)
     return GaitResidual(env, cfg.env, learner_gait(cfg), lc.residual_scale) if lc.residual_scale > 0 else env

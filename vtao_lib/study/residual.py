@@ -32,10 +32,10 @@ def learner_gait(cfg: Config) -> GaitSettings:
 class GaitClock(gym.Wrapper):
     """Counts the episode's control steps and adds the gait's phase (``PHASE_KEY``) to the observation."""
 
-    def __init__(self, env: gym.Env, env_cfg: EnvConfig, gait: GaitSettings):
+    def __init__(self, env: gym.Env, env_cfg: EnvConfig, period_s: float):
         super().__init__(env)
         self.length = env.unwrapped.episode_length
-        self.period = gait_period(env_cfg.physics.control_hz, gait.period_s)
+        self.period = gait_period(env_cfg.physics.control_hz, period_s)
         self.observation_space = spaces.Dict(
             {**env.observation_space.spaces, PHASE_KEY: spaces.Box(-1.0, 1.0, (3,), np.float32)}
         )
@@ -62,7 +62,7 @@ class GaitResidual(GaitClock):
     """Adds the gait to the policy's scaled action."""
 
     def __init__(self, env: gym.Env, env_cfg: EnvConfig, gait: GaitSettings, scale: float):
-        super().__init__(env, env_cfg, gait)
+        super().__init__(env, env_cfg, gait.period_s)
         self.gait = backend_gait(env_cfg, self.length, gait)  # [T, 46]
         self.scale = scale
 

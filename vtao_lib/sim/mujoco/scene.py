@@ -47,7 +47,7 @@ from vtao_lib.sim.pregrasp import (
     LEFT_PREGRASP,
     RIGHT_HAND_ROTATION,
     joint_vector,
-    solve_right_pregrasp,
+    right_pregrasp,
 )
 from vtao_lib.sim.pybullet.scene import LEFT_GRASP_GAP, LEFT_MIN_GRASP_HEIGHT, RESET_TRIES
 from vtao_lib.sim.targets import ACTUATED, next_base_targets, next_joint_targets
@@ -167,7 +167,7 @@ class MujocoScene(SceneBase):
         if index not in self._models:
             m = build_model(self.cfg, self.stage, self.bottles[index])
             self._models[index] = (m, mujoco.MjData(m))
-            self._right_pregrasp[index] = solve_right_pregrasp(self.bottles[index])
+            self._right_pregrasp[index] = right_pregrasp(self.bottles[index], self.cfg.right_pregrasp)
         self.m, self.d = self._models[index]
         self.bottle_index, self.bottle = index, self.bottles[index]
         for hand in (self.right, self.left):

@@ -44,7 +44,7 @@ from vtao_lib.sim.pregrasp import (
     LEFT_PREGRASP,
     RIGHT_HAND_ROTATION,
     joint_vector,
-    solve_right_pregrasp,
+    right_pregrasp,
 )
 from vtao_lib.sim.pybullet.hand import Hand
 from vtao_lib.sim.pybullet.render import render_camera
@@ -131,7 +131,7 @@ class BottleCapScene(SceneBase):
         )
         self.bottle_index, self.bottle, self.cap_link = index, bottle, 0
         if index not in self._right_pregrasp:
-            self._right_pregrasp[index] = solve_right_pregrasp(bottle)
+            self._right_pregrasp[index] = right_pregrasp(bottle, self.cfg.right_pregrasp)
         self._bottle_com = np.asarray(p.getDynamicsInfo(self.bottle_id, -1, physicsClientId=self.client)[3])
         for link in (-1, self.cap_link):
             p.changeDynamics(
