@@ -48,6 +48,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from vtao_lib.atomic import replacing, write_atomic
 from vtao_lib.config import load_config, to_dict, with_substeps_scaled
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
+from vtao_lib.run_identity import without_added_defaults
 from vtao_lib.study.critic_warmup import CriticWarmup
 from vtao_lib.study.demonstrations import clone_into_ppo, record_gait
 from vtao_lib.study.learner_inputs import learner_inputs
@@ -210,6 +211,13 @@ class ArmRun:
             identity |= {"stage": 2, "stage1_sha256": hashlib.sha256(weights).hexdigest()}
         return identity
 
+    def _comparable(self, stored: dict) -> dict:
+        """This run's identity as a checkpoint's ``stored`` one can equal it: settings added since that
+        checkpoint was written are left out where they hold the default profile's value."""
+        current = json.loads(json.dumps(self.identity(), default=float))
+        defaults = json.loads(json.dumps({"config": to_dict(load_config())}, default=float))
+        return without_added_defaults(stored, current, defaults)
+
     def build(self):
         """A new learner, or the checkpointed one when its identity matches; CSVs trimmed to it."""
         lc = self.cfg.learnability
@@ -218,7 +226,7 @@ class ArmRun:
         )
         state_path = self.ckpt / "state.json"
         state = json.loads(state_path.read_text()) if state_path.exists() else None
-        if state is not None and state["identity"] == json.loads(json.dumps(self.identity(), default=float)):
+        if state is not None and state["identity"] == self._comparable(state["identity"]):
             self.norm = VecNormalize.load(str(self.ckpt / "vecnormalize.pkl"), venv)
             model = load_learner(self.ckpt / "model.zip", lc, self.norm)
             resumed = f"[resume] {self.arm}/{self.seed} at {state['timesteps']} steps"

@@ -293,3 +293,26 @@ def test_a_paper_method_trains_on_an_arms_design_as_its_own_arm(tmp_path):
     ):
         refused = subprocess.run(base + extra, capture_output=True, text=True, timeout=300, cwd=tmp_path)
         assert refused.returncode != 0 and message in refused.stderr, refused.stderr[-2000:]
+
+
+def test_a_setting_added_later_at_its_default_still_matches_an_older_checkpoint():
+    """A checkpoint written before ``env.right_pregrasp`` existed matches a run at the default
+    (fingertips), never one that sets it to something else; a changed old setting never matches."""
+    from vtao_lib.run_identity import without_added_defaults
+
+    defaults = {"config": {"env": {"right_pregrasp": "fingertips", "fall_tilt": 0.8}, "name": "default"}}
+    stored = {"arm": "a", "config": {"env": {"fall_tilt": 0.8}, "name": "study_a"}}
+    same = {
+        "arm": "a",
+        "config": {"env": {"fall_tilt": 0.8, "right_pregrasp": "fingertips"}, "name": "study_a"},
+    }
+    assert without_added_defaults(stored, same, defaults) == stored
+    pinch = {"arm": "a", "config": {"env": {"fall_tilt": 0.8, "right_pregrasp": "pinch"}, "name": "study_a"}}
+    assert without_added_defaults(stored, pinch, defaults) != stored
+    changed = {
+        "arm": "a",
+        "config": {"env": {"fall_tilt": 0.5, "right_pregrasp": "fingertips"}, "name": "study_a"},
+    }
+    assert without_added_defaults(stored, changed, defaults) != stored
+    extra = {**same, "variant": "VTAO"}  # a new identity entry with no default: never dropped
+    assert without_added_defaults(stored, extra, defaults) != stored

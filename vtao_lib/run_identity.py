@@ -38,6 +38,21 @@ def differences(stored: Mapping, current: Mapping) -> list[str]:
     return sorted(key for key, value in current.items() if stored.get(key) != value)
 
 
+def without_added_defaults(stored: Mapping, current: Mapping, defaults: Mapping) -> dict:
+    """``current`` without the entries, at any depth, that ``stored`` lacks and that hold their ``defaults``
+    value: settings added to the schema after ``stored`` was written, at the value that keeps the behaviour
+    it was written under. Compare the result with ``stored``."""
+    kept = {}
+    for key, value in current.items():
+        if key not in stored:
+            if key in defaults and defaults[key] == value:
+                continue
+        elif isinstance(value, Mapping) and isinstance(stored[key], Mapping):
+            value = without_added_defaults(stored[key], value, defaults.get(key, {}))
+        kept[key] = value
+    return kept
+
+
 def set_aside(folder: str | os.PathLike, names: Iterable[str], log: Callable[[str], None] = print) -> Path:
     """Move the entries ``names`` of ``folder`` that exist into ``folder/stale-<UTC time>/``; its path."""
     folder = Path(folder)
