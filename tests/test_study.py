@@ -285,6 +285,19 @@ def test_a_paper_method_trains_on_an_arms_design_as_its_own_arm(tmp_path):
     assert model.action_space.shape == (2,)  # the gait's press and amplitude
     keys = {"joint_pos", "joint_vel", "object_state", "cap_state", "gait_phase"}
     assert set(model.observation_space.spaces) == keys
+    # Replayed from its folder with a state.json written before env.right_pregrasp existed: the setting
+    # takes the default profile's value, and the method's inputs come from the identity.
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import replay
+
+    folder = tmp_path / "ckpt" / arm / "0"
+    older = json.loads((folder / "state.json").read_text())
+    del older["identity"]["config"]["env"]["right_pregrasp"]
+    (folder / "state.json").write_text(json.dumps(older))
+    model, norm, cfg, inputs = replay.load_policy(folder, None)
+    assert cfg.env.right_pregrasp == "fingertips" and inputs.variant == "Base+Obj"
+    (episode,) = replay.replay(model, norm, cfg, 1, 1, inputs)
+    assert episode["bottle"] == 0 and episode["steps"] == 8
     base = [sys.executable, str(ROOT / "benchmarks" / "study.py"), "--config", str(config), "--steps", "70"]
     base += ["--out", str(tmp_path / "runs"), "--artifacts", str(tmp_path / "ckpt")]
     for extra, message in (
