@@ -31,9 +31,14 @@ class PinchSettings:
     press: float
 
 
-# Seen bottles, first episode each (README "The pinch twist"): MuJoCo 10 of 10 honest, 4.1-7.3 rad
-# (sweep 0.4 rad: 2 of 10, 2.9-4.9 rad; a 6-step cycle: 8 of 10).
-PINCH = PinchSettings(period_s=8 / 15, sweep=0.5, press=0.005)
+PINCH = {
+    # MuJoCo, seen bottles, first episode each: 10 of 10 honest, 4.1-7.3 rad (a 0.4 rad sweep: 2 of 10,
+    # 2.9-4.9 rad; a 6-step cycle: 8 of 10); the study protocol: 20 of 20 (gait_protocol_pinch_mujoco.json)
+    "mujoco": PinchSettings(period_s=8 / 15, sweep=0.5, press=0.005),
+    # PyBullet's compliant cap takes the press in: MuJoCo's settings turned every bottle 2.3-3.9 rad (0 of
+    # 20); on bottles 0, 5, 9 an 8 mm press gave 3.8-5.2 rad, with a 6-step cycle 5.6-7.4 rad (README)
+    "pybullet": PinchSettings(period_s=6 / 15, sweep=0.5, press=0.008),
+}
 
 
 def pinch_waypoints(period: int, sweep: float, press: float) -> list[tuple[float, float]]:
@@ -55,10 +60,12 @@ def pinch_gait(
     home: np.ndarray,
     base: np.ndarray,
     steps: int,
-    settings: PinchSettings = PINCH,
+    settings: PinchSettings | None = None,
 ) -> np.ndarray:
     """[steps, 46] actions of the pinch twist on ``bottle`` from its pinch pre-grasp (``home`` [24] joint
-    angles, forearm at ``base`` [3]); the left hand's components those of the fingertip gait."""
+    angles, forearm at ``base`` [3]) with ``settings`` (default: the backend's); the left hand's components
+    those of the fingertip gait."""
+    settings = settings or PINCH[env_cfg.backend]
     period = gait_period(env_cfg.physics.control_hz, settings.period_s)
     cycle = pinch_waypoints(period, settings.sweep, settings.press)
     window = env_cfg.physics.finger_action_window

@@ -25,7 +25,7 @@ class LeftHandPolicy(GaitClock):
     """The env's action: the scripted twist's right-hand row at this step, the policy's [26] left part."""
 
     def __init__(self, env: gym.Env, env_cfg: EnvConfig):
-        super().__init__(env, env_cfg, PINCH.period_s)
+        super().__init__(env, env_cfg, PINCH[env_cfg.backend].period_s)
         self.action_space = spaces.Box(-1.0, 1.0, (LEFT_ACTIONS.stop - LEFT_ACTIONS.start,), np.float32)
         self.script = np.zeros((self.length, 46))
 
