@@ -64,9 +64,11 @@ def test_pinch_cycle_by_hand():
         assert turn == pytest.approx(want_turn) and gap == pytest.approx(want_gap)
 
 
-def test_pinch_twist_turns_a_cap_the_fingertip_gait_never_turns():
-    """Bottle 5 (12.1 mm cap): no fingertip gait setting turns it (README); the pinch twist does, honestly."""
-    cfg = load_config("config/study/pinch_mujoco.yaml")
+@pytest.mark.parametrize("profile", ["pinch_mujoco", "pinch"], ids=["mujoco", "pybullet"])
+def test_pinch_twist_turns_a_cap_the_fingertip_gait_never_turns(profile):
+    """Bottle 5 (12.1 mm cap): no fingertip gait setting turns it on MuJoCo (README); the pinch twist does,
+    honestly, on both backends."""
+    cfg = load_config(f"config/study/{profile}.yaml")
     env = BimanualBottleCapEnv(stage=1, obs_keys=("joint_pos",), config=cfg)
     try:
         env.reset(seed=50_500, options={"bottle": 5})
