@@ -2,7 +2,8 @@
 
 Reads ``<runs>/<arm>/<seed>/{evals.csv,summary.json}`` (written by ``benchmarks/study.py``) and writes
 ``learnability_study.csv`` (one row per arm and seed), ``learnability_study.md`` (the table and the ladder,
-means over seeds) and ``learnability_study.png`` (honest evaluation success against env steps and against
+means over seeds; then the stage-2 runs', also in ``learnability_study_stage2.csv``) and
+``learnability_study.png`` (honest evaluation success against env steps and against
 training minutes, cap angle and explained share against env steps; mean over seeds, band from min to max).
 
     python benchmarks/study_summary.py --runs results/benchmarks/learnability --out results/benchmarks
@@ -28,8 +29,10 @@ RUNGS = ("first", "30%", "60%")
 
 
 def arm_settings(arm: str) -> dict:
-    """What distinguishes an arm: backend, learner, training signal, critic."""
-    cfg = load_config(ROOT / "config" / "study" / f"{arm}.yaml")
+    """What distinguishes an arm: backend, learner and its inputs (``<arm>@<method>``: one of the paper's
+    methods on the arm's design), training signal, critic, prior, right pre-grasp."""
+    profile, _, method = arm.partition("@")
+    cfg = load_config(ROOT / "config" / "study" / f"{profile}.yaml")
     signal = cfg.env.training_signal
     parts = [
         name
@@ -42,6 +45,7 @@ def arm_settings(arm: str) -> dict:
     ]
     lc = cfg.learnability
     priors = (
+        (lc.left_only, "left hand only, scripted right"),
         (lc.gait_parameters, "gait's press and amplitude"),
         (lc.residual_scale > 0, "residual on gait"),
         (lc.demo_episodes > 0, "cloned gait"),
@@ -50,16 +54,19 @@ def arm_settings(arm: str) -> dict:
     return {
         "backend": cfg.env.backend,
         "algorithm": lc.algorithm,
+        "inputs": method or "privileged",
         "critic": "asymmetric" if lc.asymmetric_critic else "same inputs",
         "training_signal": "+".join(parts) or "paper",
         "prior": prior,
+        "right_pregrasp": cfg.env.right_pregrasp,
     }
 
 
-def collect(runs: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(one row per arm and seed, every evaluation row with its arm and seed)."""
+def collect(runs: Path, pattern: str = "*/*/summary.json") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(one row per arm and seed, every evaluation row with its arm and seed) of the runs whose summaries
+    match ``pattern`` (stage 1; ``*/*/stage2/summary.json``: stage 2 from their stage-1 weights)."""
     rows, evals = [], []
-    for summary_path in sorted(runs.glob("*/*/summary.json")):
+    for summary_path in sorted(runs.glob(pattern)):
         summary = json.loads(summary_path.read_text())
         arm, seed = summary["arm"], summary["seed"]
         table = pd.read_csv(summary_path.with_name("evals.csv")).assign(arm=arm, seed=seed)
@@ -87,17 +94,17 @@ def collect(runs: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
             row[f"minutes_to_{rung}"] = hit["train_minutes"] if hit else None
         rows.append(row)
     if not rows:
-        raise SystemExit(f"no study runs under {runs} (expected <arm>/<seed>/summary.json)")
+        raise SystemExit(f"no study runs under {runs} (expected {pattern})")
     return pd.DataFrame(rows), pd.concat(evals, ignore_index=True)
 
 
 def markdown(table: pd.DataFrame) -> str:
     """The table of arms (means over seeds) and what each reached."""
     lines = [
-        "| arm | backend | learner | training signal | critic | prior | seeds | env steps | train min "
-        "| steps/s | honest (final / best) | raw | cap angle (rad) | explained | pen. (mm) | force (N) "
-        "| left links on body | first honest success |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| arm | backend | learner | inputs | training signal | critic | prior | right pre-grasp | seeds "
+        "| env steps | train min | steps/s | honest (final / best) | raw | cap angle (rad) | explained "
+        "| pen. (mm) | force (N) | left links on body | first honest success |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for arm, group in table.groupby("arm", sort=False):
         first = group.iloc[0]
@@ -109,8 +116,8 @@ def markdown(table: pd.DataFrame) -> str:
         )
         speed = group["steps_per_s"].dropna()
         lines.append(
-            f"| {arm} | {first.backend} | {first.algorithm} | {first.training_signal} | {first.critic} "
-            f"| {first.prior} "
+            f"| {arm} | {first.backend} | {first.algorithm} | {first.inputs} | {first.training_signal} "
+            f"| {first.critic} | {first.prior} | {first.right_pregrasp} "
             f"| {len(group)} "
             f"| {group.timesteps.mean():,.0f} | {group.train_minutes.mean():.0f} "
             f"| {f'{speed.mean():.0f}' if len(speed) else '-'} "
@@ -172,11 +179,16 @@ def main() -> None:
     table, evals = collect(Path(args.runs))
     out = Path(args.out)
     write_text(out / "learnability_study.csv", table.to_csv(index=False))
-    write_text(out / "learnability_study.md", markdown(table))
+    text = markdown(table)
+    if any(Path(args.runs).glob("*/*/stage2/summary.json")):
+        stage2, _ = collect(Path(args.runs), "*/*/stage2/summary.json")
+        write_text(out / "learnability_study_stage2.csv", stage2.to_csv(index=False))
+        text += "\nStage 2 (bottle free), from each run's final stage-1 weights:\n\n" + markdown(stage2)
+    write_text(out / "learnability_study.md", text)
     gait_path = out / "gait_protocol_mujoco.json"
     gait = json.loads(gait_path.read_text()) if gait_path.exists() else None
     plot(evals, out / "learnability_study.png", gait)
-    print(markdown(table))
+    print(text)
 
 
 if __name__ == "__main__":
