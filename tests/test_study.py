@@ -329,3 +329,33 @@ def test_a_setting_added_later_at_its_default_still_matches_an_older_checkpoint(
     assert without_added_defaults(stored, changed, defaults) != stored
     extra = {**same, "variant": "VTAO"}  # a new identity entry with no default: never dropped
     assert without_added_defaults(stored, extra, defaults) != stored
+
+
+def test_study_summary_names_a_methods_inputs_and_tables_stage_2_apart(tmp_path):
+    """An ``<arm>@<method>`` run is its arm's settings with the method's inputs; stage-2 runs get their own
+    table, never mixed into stage 1's."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import study_summary
+
+    ladder = {"first": {"timesteps": 0, "train_minutes": 0.0}, "30%": None, "60%": None}
+    final = {"honest_success": 0.8, "success": 0.8, "cap_angle": 5.9, "explained_fraction": 0.96,
+             "max_penetration": 0.0004, "max_contact_force": 9.0, "left_links_on_body": 1.0}  # fmt: skip
+    for arm, sub, honest in (("gait_params_guard_asym_ppo_mujoco@Base+Obj", "", 0.8),
+                             ("gait_params_guard_asym_ppo_mujoco@Base+Obj", "stage2", 0.0)):  # fmt: skip
+        folder = tmp_path / arm / "0" / sub
+        folder.mkdir(parents=True)
+        summary = {"arm": arm, "seed": 0, "timesteps": 100, "train_minutes": 1.0, "steps_per_s": 10.0,
+                   "final_eval": {**final, "honest_success": honest}, "best_honest_success": honest,
+                   "ladder": ladder}  # fmt: skip
+        (folder / "summary.json").write_text(json.dumps(summary))
+        pd.DataFrame([{"timesteps": 100, "train_minutes": 1.0, "honest_success": honest}]).to_csv(
+            folder / "evals.csv", index=False
+        )
+    stage1, _ = study_summary.collect(tmp_path)
+    stage2, _ = study_summary.collect(tmp_path, "*/*/stage2/summary.json")
+    assert len(stage1) == 1 and len(stage2) == 1
+    row = stage1.iloc[0]
+    assert row.inputs == "Base+Obj" and row.prior == "gait's press and amplitude"
+    assert row.right_pregrasp == "fingertips" and row.final_honest_success == 0.8
+    assert stage2.iloc[0].final_honest_success == 0.0
+    assert "| Base+Obj |" in study_summary.markdown(stage1)
