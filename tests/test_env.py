@@ -540,20 +540,3 @@ def test_user_bottles_join_the_env_after_the_procedural_set(tmp_path, make_cylin
             )  # width, height, depth
         finally:
             env.close()
-
-
-def test_stage2_a_bottle_spun_about_its_axis_has_not_fallen():
-    """Spun 1.2 rad about its upright axis (1.2 rad of quaternion angle, over fall_tilt's 0.8), the bottle
-    stands: no fall, no termination; its tilt reads 0."""
-    env = _make(stage=2)
-    try:
-        env.reset(seed=0, options={"bottle": 0})
-        scene = env.scene
-        _move_hands_away(env)
-        pos, _ = p.getBasePositionAndOrientation(scene.bottle_id, physicsClientId=scene.client)
-        spun = [0.0, 0.0, np.sin(0.6), np.cos(0.6)]  # x, y, z, w: 1.2 rad about z
-        p.resetBasePositionAndOrientation(scene.bottle_id, pos, spun, physicsClientId=scene.client)
-        _, _, terminated, _, info = env.step(np.zeros(46))
-        assert not terminated and not info["bottle_fell"] and info["bottle_tilt"] < 0.01
-    finally:
-        env.close()

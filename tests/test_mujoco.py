@@ -361,21 +361,31 @@ def test_bottle_set_is_shared(mj_env):
     ]
 
 
-def test_stage2_a_bottle_spun_about_its_axis_has_not_fallen():
+def _spin_bottle_hands_away(env: BimanualBottleCapEnv, angle: float) -> None:
+    """Turn the stage-2 bottle ``angle`` rad about its upright axis, both hands lifted off it."""
+    scene = env.scene
+    if env.cfg.backend == "mujoco":
+        _hands_away(scene)
+        qpos = scene.d.qpos[scene.free_qadr + 3 : scene.free_qadr + 7]
+        qpos[:] = [np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)]  # w, x, y, z
+        mujoco.mj_forward(scene.m, scene.d)
+        return
+    c = scene.client
+    for body in (scene.right.body, scene.left.body):
+        p.resetBasePositionAndOrientation(body, [0.0, 0.0, 1.5], [0, 0, 0, 1], physicsClientId=c)
+    pos, _ = p.getBasePositionAndOrientation(scene.bottle_id, physicsClientId=c)
+    spun = [0.0, 0.0, np.sin(angle / 2), np.cos(angle / 2)]  # x, y, z, w
+    p.resetBasePositionAndOrientation(scene.bottle_id, pos, spun, physicsClientId=c)
+
+
+@pytest.mark.parametrize("backend", ["pybullet", "mujoco"])
+def test_stage2_a_bottle_spun_about_its_axis_has_not_fallen(backend):
     """Spun 1.2 rad about its upright axis (1.2 rad of quaternion angle, over fall_tilt's 0.8), the bottle
     stands: no fall, no termination; its tilt reads 0."""
-    env = _make(stage=2)
+    env = _make(backend, stage=2)
     try:
         env.reset(seed=0, options={"bottle": 0})
-        scene = env.scene
-        _hands_away(scene)
-        scene.d.qpos[scene.free_qadr + 3 : scene.free_qadr + 7] = [
-            np.cos(0.6),
-            0.0,
-            0.0,
-            np.sin(0.6),
-        ]  # w, x, y, z
-        mujoco.mj_forward(scene.m, scene.d)
+        _spin_bottle_hands_away(env, 1.2)
         _, _, terminated, _, info = env.step(np.zeros(46))
         assert not terminated and not info["bottle_fell"] and info["bottle_tilt"] < 0.01
     finally:

@@ -149,7 +149,9 @@ class BimanualBottleCapEnv(gym.Env):
         physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(
             self.scene.cap_angle
         )
-        tilt = axis_tilt(self.scene.bottle_pose()[1], self.scene.initial_bottle_orn)
+        tilt = 0.0  # stage 1: the bottle is fixed
+        if self.stage == 2:
+            tilt = axis_tilt(self.scene.bottle_pose()[1], self.scene.initial_bottle_orn)
         fell = self.stage == 2 and (tilt > self.cfg.fall_tilt or quantities.d_o2i > self.cfg.fall_distance)
         cut = self.training_signal and self.cfg.training_signal.terminate_on_break and honesty_break
         terminated = bool(physics_error or fell or cut)

@@ -76,29 +76,35 @@ def right_tip_targets(bottle: Bottle) -> np.ndarray:
     return np.array([[-r, 0.0, z], [x_far, PAD_SPREAD, z], [x_far, -PAD_SPREAD, z]])
 
 
-def _full_q(solved: np.ndarray) -> np.ndarray:
+def _full_q(solved: np.ndarray, joints: list[int] = _SOLVED) -> np.ndarray:
+    """[24] the right rest pose with ``joints`` set to ``solved``, the coupled distal joints following."""
     q = joint_vector({**RIGHT_REST})
-    q[_SOLVED] = solved
+    q[joints] = solved
+    return _with_coupled(q)
+
+
+def _with_coupled(q: np.ndarray) -> np.ndarray:
     for j1, j0 in _COUPLED_TO.items():
         q[j0] = q[j1]
     return q
+
+
+def _right_tips(q: np.ndarray, base: np.ndarray) -> np.ndarray:
+    return base + keypoints(q, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T  # [3, 3] world
 
 
 def solve_right_pregrasp(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
     """Joint angles [24] and forearm world position [3] that put three fingertips around the cap."""
     targets = right_tip_targets(bottle)  # [3, 3]
     guess = np.array(list(RIGHT_SOLVED.values()))
-    q0 = _full_q(guess)
-    tips0 = keypoints(q0, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T  # [3, 3] world offsets from the forearm
-    base0 = np.mean(targets - tips0, axis=0)
+    base0 = np.mean(targets - _right_tips(_full_q(guess), np.zeros(3)), axis=0)  # [3] forearm, tips centred
     upper = [min(JOINT_LIMITS[j, 1], RIGHT_SOLVED_MAX.get(JOINT_NAMES[j], np.inf)) for j in _SOLVED]
     lower = [max(JOINT_LIMITS[j, 0], RIGHT_SOLVED_MIN.get(JOINT_NAMES[j], -np.inf)) for j in _SOLVED]
     lo = np.concatenate([lower, base0 - 0.15])
     hi = np.concatenate([upper, base0 + 0.15])
 
     def residuals(x: np.ndarray) -> np.ndarray:
-        q = _full_q(x[: len(_SOLVED)])
-        tips = x[len(_SOLVED) :] + keypoints(q, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T
+        tips = _right_tips(_full_q(x[: len(_SOLVED)]), x[len(_SOLVED) :])
         return np.concatenate([((tips - targets) * TIP_WEIGHTS).ravel(), 0.01 * (x[: len(_SOLVED)] - guess)])
 
     x0 = np.clip(np.concatenate([guess, base0]), lo + 1e-6, hi - 1e-6)
@@ -127,16 +133,6 @@ def right_pinch_targets(bottle: Bottle, turn: float = 0.0, gap: float = FINGERTI
     return np.stack([rho * np.cos(angles), rho * np.sin(angles), np.full(3, z)], axis=1)
 
 
-def _right_tips(q: np.ndarray, base: np.ndarray) -> np.ndarray:
-    return base + keypoints(q, "right")[_TIPS] @ RIGHT_HAND_ROTATION.T  # [3, 3] world
-
-
-def _with_coupled(q: np.ndarray) -> np.ndarray:
-    for j1, j0 in _COUPLED_TO.items():
-        q[j0] = q[j1]
-    return q
-
-
 def solve_right_pinch(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
     """Joint angles [24] and forearm world position [3] of the pinch (:func:`right_pinch_targets`): the
     best of ``PINCH_STARTS`` seeded fits of the wrist, finger and thumb joints and the forearm position."""
@@ -147,9 +143,7 @@ def solve_right_pinch(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
     n = len(_PINCH)
 
     def residuals(x: np.ndarray) -> np.ndarray:
-        q = joint_vector(RIGHT_REST)
-        q[_PINCH] = x[:n]
-        return np.concatenate([(_right_tips(_with_coupled(q), x[n:]) - targets).ravel(), 0.002 * x[:n]])
+        return np.concatenate([(_right_tips(_full_q(x[:n], _PINCH), x[n:]) - targets).ravel(), 0.002 * x[:n]])
 
     best = None
     for start in range(PINCH_STARTS):
@@ -158,9 +152,7 @@ def solve_right_pinch(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
         sol = least_squares(residuals, x0, bounds=(lo, hi))
         if best is None or sol.cost < best.cost:
             best = sol
-    q = joint_vector(RIGHT_REST)
-    q[_PINCH] = best.x[:n]
-    return _with_coupled(q), best.x[n:]
+    return _full_q(best.x[:n], _PINCH), best.x[n:]
 
 
 def pinch_pose(home: np.ndarray, base: np.ndarray, targets: np.ndarray) -> np.ndarray:
