@@ -15,6 +15,7 @@ env:
   fall_tilt: 0.8               # rad; stage 2 ends when the bottle tips further
   fall_distance: 0.15          # m; stage 2 ends when the bottle is pushed further
   right_pregrasp: fingertips   # or pinch: the thumb opposed to two fingers (README "The pinch twist")
+  left_pregrasp: palm          # or wrap: the hand round the body (README "The left wrap")
   physics:
     physics_hz: 480            # see README "Physics settings": 240 Hz lets fast fingers spin the cap
     control_hz: 15             # 32 substeps; at 30 Hz PPO found no twist in 113k steps (README)

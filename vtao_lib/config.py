@@ -160,6 +160,10 @@ class EnvConfig:
         choices=("fingertips", "pinch"),
         doc="right hand's start: fingertips on the cap's far side, or a pinch",
     )
+    left_pregrasp: str = _f(
+        choices=("palm", "wrap"),
+        doc="left hand's start: palm 6 cm off the body, or wrapped round it",
+    )
     physics: PhysicsConfig
     mujoco: MujocoConfig
     reward: RewardConfig

@@ -17,6 +17,7 @@ import numpy as np
 from vtao_lib.assets.bottles import Bottle
 from vtao_lib.sim.hand_geometry import fingertips_local
 from vtao_lib.sim.honesty import HonestyTracker
+from vtao_lib.sim.pregrasp import left_pregrasp, right_pregrasp
 
 if TYPE_CHECKING:
     from vtao_lib.config import EnvConfig
@@ -96,6 +97,15 @@ class SceneBase:
         if stage not in (1, 2):
             raise ValueError(f"stage: expected 1 (bottle fixed) or 2 (bottle free), got {stage!r}")
         self.cfg, self.phys, self.stage, self.bottles = cfg, cfg.physics, stage, bottles
+        self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._left_pregrasp: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}
+
+    def _solve_pregrasps(self, index: int) -> None:
+        """Solve (once) both pre-grasps of bottle ``index`` (``env.right_pregrasp``, ``left_pregrasp``)."""
+        if index not in self._right_pregrasp:
+            bottle = self.bottles[index]
+            self._right_pregrasp[index] = right_pregrasp(bottle, self.cfg.right_pregrasp)
+            self._left_pregrasp[index] = left_pregrasp(bottle, self.cfg.left_pregrasp)
 
     def bottle_frame(self) -> tuple[np.ndarray, np.ndarray]:
         """Bottle frame origin [3] (bottom centre, m) and rotation [3, 3] (world)."""
@@ -104,6 +114,11 @@ class SceneBase:
     def right_home(self) -> tuple[np.ndarray, np.ndarray]:
         """The right pre-grasp of the current bottle: joint angles [24] and forearm position [3] (world)."""
         return self._right_pregrasp[self.bottle_index]
+
+    def left_home(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """The left pre-grasp of the current bottle: joint angles [24] and forearm position [3] (world; None
+        for the palm pre-grasp, which each scene anchors by its palm)."""
+        return self._left_pregrasp[self.bottle_index]
 
     def cap_axis(self) -> np.ndarray:
         """World direction of the cap joint axis (the bottle's +z)."""

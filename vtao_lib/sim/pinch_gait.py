@@ -17,6 +17,7 @@ import numpy as np
 
 from vtao_lib.assets.bottles import Bottle
 from vtao_lib.config import EnvConfig
+from vtao_lib.sim.left_wrap import hold_actions
 from vtao_lib.sim.pregrasp import FINGERTIP_CLEARANCE, pinch_pose, right_pinch_targets
 from vtao_lib.sim.scripted import GaitSettings, backend_gait, gait_period, left_rows
 from vtao_lib.sim.targets import ACTUATED
@@ -82,8 +83,14 @@ def pinch_gait(
 
 def scripted_actions(env, settings: GaitSettings | None = None) -> np.ndarray:
     """[episode_length, 46] the scripted twist of ``env``'s episode (call after its reset): the pinch twist
-    from a pinch pre-grasp, else the fingertip gait with ``settings`` (default: the backend's)."""
+    from a pinch pre-grasp, else the fingertip gait with ``settings`` (default: the backend's); from the
+    left wrap, the left hand holds the body (``left_wrap.hold_actions``)."""
     if env.cfg.right_pregrasp == "pinch":
         home, base = env.scene.right_home()
-        return pinch_gait(env.cfg, env.scene.bottle, home, base, env.episode_length)
-    return backend_gait(env.cfg, env.episode_length, settings)
+        actions = pinch_gait(env.cfg, env.scene.bottle, home, base, env.episode_length)
+    else:
+        actions = backend_gait(env.cfg, env.episode_length, settings)
+    if env.cfg.left_pregrasp == "wrap":
+        home, root = env.scene.left_home()
+        actions[:, 20:] = hold_actions(env.cfg, env.scene.bottle, home, root, env.episode_length)
+    return actions

@@ -181,3 +181,15 @@ def right_pregrasp(bottle: Bottle, kind: str) -> tuple[np.ndarray, np.ndarray]:
     if kind not in RIGHT_PREGRASPS:
         raise ValueError(f"env.right_pregrasp: expected one of {sorted(RIGHT_PREGRASPS)}, got {kind!r}")
     return RIGHT_PREGRASPS[kind](bottle)
+
+
+def left_pregrasp(bottle: Bottle, kind: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """The left pre-grasp of ``kind`` (``env.left_pregrasp``): joint angles [24] and forearm position [3]
+    (bottle at the origin), or None for ``palm``, which the scene anchors by its palm 6 cm off the body."""
+    if kind == "palm":
+        return joint_vector(LEFT_PREGRASP), None
+    if kind == "wrap":
+        from vtao_lib.sim.left_wrap import solve_left_wrap  # left_wrap builds on this module's constants
+
+        return solve_left_wrap(bottle)
+    raise ValueError(f"env.left_pregrasp: expected one of ['palm', 'wrap'], got {kind!r}")

@@ -44,10 +44,7 @@ from vtao_lib.sim.mujoco.model import build_model
 from vtao_lib.sim.mujoco.tiny_renderer import TinyRendererMirror
 from vtao_lib.sim.pregrasp import (
     LEFT_HAND_ROTATION,
-    LEFT_PREGRASP,
     RIGHT_HAND_ROTATION,
-    joint_vector,
-    right_pregrasp,
 )
 from vtao_lib.sim.pybullet.scene import LEFT_GRASP_GAP, LEFT_MIN_GRASP_HEIGHT, RESET_TRIES
 from vtao_lib.sim.targets import ACTUATED, next_base_targets, next_joint_targets
@@ -154,7 +151,6 @@ class MujocoScene(SceneBase):
         self.right, self.left = MujocoHand(self, "right"), MujocoHand(self, "left")
         self.bottle_index: int | None = None
         self._models: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
-        self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (bottle, size) -> renderer
         self._mirror: TinyRendererMirror | None = None
         self.cap_angle = 0.0
@@ -167,7 +163,7 @@ class MujocoScene(SceneBase):
         if index not in self._models:
             m = build_model(self.cfg, self.stage, self.bottles[index])
             self._models[index] = (m, mujoco.MjData(m))
-            self._right_pregrasp[index] = right_pregrasp(self.bottles[index], self.cfg.right_pregrasp)
+        self._solve_pregrasps(index)
         self.m, self.d = self._models[index]
         self.bottle_index, self.bottle = index, self.bottles[index]
         for hand in (self.right, self.left):
@@ -216,19 +212,23 @@ class MujocoScene(SceneBase):
         if self.stage == 2:
             d.qpos[self.free_qadr : self.free_qadr + 7] = [0, 0, 0, 1, 0, 0, 0]
         right_q, right_base = self._right_pregrasp[self.bottle_index]
+        left_q, left_root = self._left_pregrasp[self.bottle_index]
         for attempt in range(RESET_TRIES):
             last = attempt == RESET_TRIES - 1
             noise = 0.0 if last else self.cfg.init_joint_noise
             base_noise = 0.0 if last else self.cfg.init_base_noise
             q_left = None
-            for hand, home in ((self.right, right_q), (self.left, joint_vector(LEFT_PREGRASP))):
+            for hand, home in ((self.right, right_q), (self.left, left_q)):
                 q = np.clip(home + rng.uniform(-noise, noise, size=len(JOINT_NAMES)), *JOINT_LIMITS.T)
                 hand.reset_joints(q, home)
                 q_left = q
             self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
             base = np.zeros(len(BASE_JOINT_NAMES))
             base[:3] = rng.uniform(-base_noise, base_noise, size=3)
-            self._place_left_hand(q_left)
+            if left_root is None:
+                self._place_left_hand(q_left)
+            else:
+                self.left.set_root_pose(left_root, LEFT_HAND_ROTATION)
             self.left.reset_base(base)
             mujoco.mj_forward(m, d)
             if not self._hands_penetrate_bottle():

@@ -41,10 +41,7 @@ from vtao_lib.sim.contacts import (
 from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.pregrasp import (
     LEFT_HAND_ROTATION,
-    LEFT_PREGRASP,
     RIGHT_HAND_ROTATION,
-    joint_vector,
-    right_pregrasp,
 )
 from vtao_lib.sim.pybullet.hand import Hand
 from vtao_lib.sim.pybullet.render import render_camera
@@ -64,7 +61,6 @@ class BottleCapScene(SceneBase):
         self.dt = 1.0 / self.phys.physics_hz
         self._asset_dir = tempfile.TemporaryDirectory(prefix="vtao_assets_")
         self.client = p.connect(p.DIRECT)
-        self._right_pregrasp: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._bottle_urdfs: dict[int, Path] = {}
         self._build_world()
 
@@ -130,8 +126,7 @@ class BottleCapScene(SceneBase):
             client=self.client,
         )
         self.bottle_index, self.bottle, self.cap_link = index, bottle, 0
-        if index not in self._right_pregrasp:
-            self._right_pregrasp[index] = right_pregrasp(bottle, self.cfg.right_pregrasp)
+        self._solve_pregrasps(index)
         self._bottle_com = np.asarray(p.getDynamicsInfo(self.bottle_id, -1, physicsClientId=self.client)[3])
         for link in (-1, self.cap_link):
             p.changeDynamics(
@@ -157,19 +152,23 @@ class BottleCapScene(SceneBase):
         p.resetBaseVelocity(self.bottle_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         p.resetJointState(self.bottle_id, 0, 0.0, 0.0, physicsClientId=c)
         right_q, right_base = self._right_pregrasp[self.bottle_index]
+        left_q, left_root = self._left_pregrasp[self.bottle_index]
         # The jitter can push a fingertip into the cap (the pre-grasp leaves 3-5 mm): draw it again until no
         # hand penetrates the bottle; the last try uses the pre-grasp itself, which is clear.
         for attempt in range(RESET_TRIES):
             last = attempt == RESET_TRIES - 1
             noise = 0.0 if last else self.cfg.init_joint_noise
             base_noise = 0.0 if last else self.cfg.init_base_noise
-            for hand, home in ((self.right, right_q), (self.left, joint_vector(LEFT_PREGRASP))):
+            for hand, home in ((self.right, right_q), (self.left, left_q)):
                 q = home + rng.uniform(-noise, noise, size=len(JOINT_NAMES))
                 hand.reset_joints(np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]), home)
             self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
             base = np.zeros(len(BASE_JOINT_NAMES))
             base[:3] = rng.uniform(-base_noise, base_noise, size=3)
-            self._place_left_hand()
+            if left_root is None:
+                self._place_left_hand()
+            else:
+                self.left.set_root_pose(left_root, LEFT_HAND_ROTATION)
             self.left.reset_base(base)
             if not self._hands_penetrate_bottle():
                 break
