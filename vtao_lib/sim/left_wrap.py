@@ -166,7 +166,7 @@ def wrap_squeeze_pose(home: np.ndarray, root: np.ndarray, bottle: Bottle, press:
     return pose(sol.x)
 
 
-HOLD_PRESS = 0.006  # m, how far inside the body's surface the hold aims the five tips
+HOLD_PRESS = 0.004  # m, how far inside the body's surface the hold aims the five tips (README "The left wrap")
 
 
 def hold_actions(
