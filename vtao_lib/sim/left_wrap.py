@@ -166,7 +166,9 @@ def wrap_squeeze_pose(home: np.ndarray, root: np.ndarray, bottle: Bottle, press:
     return pose(sol.x)
 
 
-HOLD_PRESS = 0.004  # m, how far inside the body's surface the hold aims the five tips (README "The left wrap")
+# m, how far inside the body's surface the hold aims the five tips, per backend (README "The left wrap"):
+# deeper squeezes passed the gate's 20 N with the grip alone, PyBullet's compliant contacts sooner.
+HOLD_PRESS = {"mujoco": 0.004, "pybullet": 0.002}
 
 
 def hold_actions(
@@ -175,11 +177,11 @@ def hold_actions(
     home: np.ndarray,
     root: np.ndarray,
     steps: int,
-    press: float = HOLD_PRESS,
+    press: float | None = None,
 ) -> np.ndarray:
     """[steps, 26] the left hand's part of the actions (20 joints, 6 base DoF) of the scripted hold: every
     step aims the finger and thumb targets at :func:`wrap_squeeze_pose` (the motors' force limits set the
-    grip), the base stays where the wrap put it."""
-    q = wrap_squeeze_pose(home, root, bottle, press)
+    grip; ``press`` default: the backend's ``HOLD_PRESS``), the base stays where the wrap put it."""
+    q = wrap_squeeze_pose(home, root, bottle, HOLD_PRESS[env_cfg.backend] if press is None else press)
     joints = np.clip((q[ACTUATED] - home[ACTUATED]) / env_cfg.physics.finger_action_window, -1.0, 1.0)
     return np.tile(np.concatenate([joints, np.zeros(6)]), (steps, 1))
