@@ -70,11 +70,12 @@ def test_squeeze_presses_each_pad_into_the_body(bottles):
     assert -0.0075 < gaps[0] < -0.004
 
 
-def test_the_wrap_holds_a_free_bottle_while_the_pinch_twists_its_cap():
-    """Stage 2 (bottle free), MuJoCo, bottle 7: the scripted hold and pinch twist turn the cap past 4 rad,
-    honestly, with the bottle upright (tilt under 0.2 rad) and turned less than 0.2 rad about its axis; the
-    hands start clear of the bottle and of each other."""
-    cfg = load_config("config/study/pinch_wrap_mujoco.yaml")
+@pytest.mark.parametrize("profile", ["pinch_wrap_mujoco", "pinch_wrap"], ids=["mujoco", "pybullet"])
+def test_the_wrap_holds_a_free_bottle_while_the_pinch_twists_its_cap(profile):
+    """Stage 2 (bottle free), bottle 7: the scripted hold and pinch twist turn the cap past 4 rad, honestly,
+    with the bottle upright (tilt under 0.2 rad) and turned less than 0.2 rad about its axis; the hands
+    start clear of the bottle and of each other."""
+    cfg = load_config(f"config/study/{profile}.yaml")
     env = BimanualBottleCapEnv(stage=2, obs_keys=("joint_pos",), config=cfg)
     try:
         env.reset(seed=50_700, options={"bottle": 7})
