@@ -8,6 +8,9 @@ The 10 seen bottles, ``--episodes-per-bottle`` episodes each, at the study's res
 about its own axis: does the gait's left grasp hold the bottle against the twist?
 
     python benchmarks/gait_protocol.py --config config/study/baseline_mujoco.yaml --out FILE.json
+
+``--strip PNG`` also renders 6 frames of the first episode of ``--strip-bottle`` (head camera, with the
+tactile readout under each).
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from bench_common import emit_json, stdout_for_json_only  # noqa: E402
 from scipy.spatial.transform import Rotation
 
 from vtao_lib.config import Config, load_config
+from vtao_lib.figures.rl import rollout_strip
+from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.pinch_gait import scripted_actions
 from vtao_lib.sim.scripted import GaitSettings
@@ -73,6 +78,26 @@ def _bottle_motion(env: BimanualBottleCapEnv) -> dict:
     return {"bottle_tilt": float(np.arccos(np.clip(axis[2], -1.0, 1.0))), "bottle_turn": turn}
 
 
+STRIP_FRAMES, STRIP_PX = 6, 160
+
+
+def scripted_strip(cfg: Config, stage: int, bottle: int, path: Path) -> Path:
+    """A strip of the scripted motion's first protocol episode on ``bottle``: ``STRIP_FRAMES`` head-camera
+    frames, each over its tactile readout."""
+    env = BimanualBottleCapEnv(
+        stage=stage, bottles=[bottle], obs_keys=("tactile",), config=cfg, image_size=STRIP_PX,
+        render_mode="rgb_array",
+    )  # fmt: skip
+    plan: list[np.ndarray] = []
+
+    def act(_obs: dict) -> np.ndarray:
+        if not plan:  # the first step: the episode's motion, planned after its reset
+            plan.extend(scripted_actions(env))
+        return plan.pop(0)
+
+    return rollout_strip(record_frames(env, act, STRIP_FRAMES, EVAL_SEED + 100 * bottle), path)
+
+
 def run(config: str, episodes_per_bottle: int, stage: int) -> dict:
     cfg = load_config(config)
     episodes = gait_episodes(cfg, episodes_per_bottle, stage=stage)
@@ -107,9 +132,13 @@ def main() -> int:
     parser.add_argument("--episodes-per-bottle", type=int, default=2)
     parser.add_argument("--stage", type=int, choices=(1, 2), default=1)
     parser.add_argument("--out", default=None)
+    parser.add_argument("--strip", type=Path, default=None, help="PNG of one episode's frames")
+    parser.add_argument("--strip-bottle", type=int, default=7)
     args = parser.parse_args()
     with stdout_for_json_only():
         result = run(args.config, args.episodes_per_bottle, args.stage)
+        if args.strip is not None:
+            scripted_strip(load_config(args.config), args.stage, args.strip_bottle, args.strip)
     emit_json(result, args.out)
     return 0
 
