@@ -24,7 +24,7 @@ from vtao_lib.config import load_config
 from vtao_lib.figures import new_figure, save_png
 
 ROOT = Path(__file__).resolve().parents[1]
-FIGURE_PX = (1200, 800)
+FIGURE_PX = (1200, 1050)
 RUNGS = ("first", "30%", "60%")
 
 
@@ -130,6 +130,18 @@ def markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def seed_curves(group: pd.DataFrame, x: str, y: str, points: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """One arm's ``y`` against ``x`` per seed: [n] x values and [seeds, n] curves. Seeds evaluated at the
+    same steps keep their points; otherwise (a run resumed between evaluations) each seed is interpolated
+    linearly onto ``points`` values of ``x`` over the range every seed covers."""
+    seeds = [rows.sort_values(x) for _, rows in group.groupby("seed")]
+    if all(rows.timesteps.tolist() == seeds[0].timesteps.tolist() for rows in seeds):
+        return seeds[0][x].to_numpy(), np.stack([rows[y].to_numpy() for rows in seeds])
+    lo, hi = max(rows[x].min() for rows in seeds), min(rows[x].max() for rows in seeds)
+    xs = np.linspace(lo, hi, points)
+    return xs, np.stack([np.interp(xs, rows[x], rows[y]) for rows in seeds])
+
+
 def plot(evals: pd.DataFrame, path: Path, gait: dict | None = None) -> Path:
     """The curves; ``gait`` (``benchmarks/gait_protocol.py``'s JSON) adds the scripted gait's line."""
     fig = new_figure(FIGURE_PX)
@@ -143,12 +155,10 @@ def plot(evals: pd.DataFrame, path: Path, gait: dict | None = None) -> Path:
     colours = matplotlib.colormaps["tab20"]
     for ax, (x, y, label) in zip(axes, panels, strict=True):
         for k, (arm, group) in enumerate(evals.groupby("arm", sort=True)):
-            stats = group.groupby("timesteps")  # seeds share evaluation steps
-            xs = stats[x].mean().to_numpy()
+            xs, per_seed = seed_curves(group, x, y)  # [n], [seeds, n]
             style = {"color": colours(k % 20), "ls": ("-", "--")[k // 20 % 2]}
-            ax.plot(xs, stats[y].mean().to_numpy(), label=arm, **style)
-            band = (stats[y].min().to_numpy(), stats[y].max().to_numpy())
-            ax.fill_between(xs, *band, alpha=0.15, color=style["color"])
+            ax.plot(xs, per_seed.mean(axis=0), label=arm, **style)
+            ax.fill_between(xs, per_seed.min(axis=0), per_seed.max(axis=0), alpha=0.15, color=style["color"])
         ax.set_xlabel("env steps" if x == "timesteps" else "training minutes")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
@@ -162,7 +172,9 @@ def plot(evals: pd.DataFrame, path: Path, gait: dict | None = None) -> Path:
             ax.axhline(gait[key], color="tab:gray", ls="-.", lw=1.0, label="scripted gait alone")
     for ax in axes[[0, 2, 3]]:
         ax.xaxis.set_major_formatter(lambda value, _: f"{value / 1000:.0f}k")
-    axes[0].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7, frameon=False)
+    fig.subplots_adjust(bottom=0.24, top=0.92, hspace=0.3)
     fig.suptitle(
         "Learnability study, stage 1: deterministic evaluation on the 10 seen bottles (dashed: 60 % target)"
     )

@@ -21,8 +21,14 @@ ARMS = sorted((ROOT / "config" / "study").glob("*.yaml"))
 
 @pytest.mark.parametrize("arm", ARMS, ids=[a.stem for a in ARMS])
 def test_every_arm_config_resolves_and_keeps_the_definitions(arm):
+    """The paper's rewards, the honesty gate and the bottles are every arm's; the one documented exception:
+    from the left wrap the stage-2 left target p_t is the wrap's palm (offset 0), which is already where the
+    paper's p_t is, at the body (6 cm on from its pre-grasp, 6 cm off the body)."""
     cfg, default = load_config(arm), load_config()
-    assert cfg.env.reward == default.env.reward and cfg.env.honesty == default.env.honesty
+    reward = cfg.env.reward
+    if cfg.env.left_pregrasp == "wrap" and reward.left_target_offset_y == 0.0:
+        reward = dataclasses.replace(reward, left_target_offset_y=default.env.reward.left_target_offset_y)
+    assert reward == default.env.reward and cfg.env.honesty == default.env.honesty
     assert cfg.bottles == default.bottles
 
 
@@ -359,3 +365,21 @@ def test_study_summary_names_a_methods_inputs_and_tables_stage_2_apart(tmp_path)
     assert row.right_pregrasp == "fingertips" and row.final_honest_success == 0.8
     assert stage2.iloc[0].final_honest_success == 0.0
     assert "| Base+Obj |" in study_summary.markdown(stage1)
+
+
+def test_study_summary_interpolates_seeds_evaluated_at_different_steps():
+    """Seed 0 evaluated at 0 and 10 steps (0 -> 1), seed 1 at 0, 5 and 10 (0, 1, 1): on a common grid of 3
+    points, at 5 steps seed 0 reads 0.5 and seed 1 reads 1; seeds at the same steps keep their points."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import study_summary
+
+    uneven = pd.DataFrame(
+        {"seed": [0, 0, 1, 1, 1], "timesteps": [0, 10, 0, 5, 10], "honest_success": [0, 1, 0, 1, 1]}
+    )
+    xs, curves = study_summary.seed_curves(uneven, "timesteps", "honest_success", points=3)
+    np.testing.assert_allclose(xs, [0, 5, 10])
+    np.testing.assert_allclose(curves, [[0, 0.5, 1], [0, 1, 1]])
+    even = uneven[uneven.timesteps != 5]
+    xs, curves = study_summary.seed_curves(even, "timesteps", "honest_success")
+    np.testing.assert_allclose(xs, [0, 10])
+    np.testing.assert_allclose(curves, [[0, 1], [0, 1]])
