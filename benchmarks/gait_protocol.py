@@ -9,7 +9,8 @@ about its own axis: does the gait's left grasp hold the bottle against the twist
 
     python benchmarks/gait_protocol.py --config config/study/baseline_mujoco.yaml --out FILE.json
 
-``--strip PNG`` also renders 6 frames of the first episode of ``--strip-bottle`` (head camera, with the
+``--substeps-factor N`` runs the physics at N x its rate (the study's robustness check). ``--strip PNG``
+also renders 6 frames of the first episode of ``--strip-bottle`` (head camera, with the
 tactile readout under each).
 """
 
@@ -25,7 +26,7 @@ import numpy as np
 from bench_common import emit_json, stdout_for_json_only  # noqa: E402
 from scipy.spatial.transform import Rotation
 
-from vtao_lib.config import Config, load_config
+from vtao_lib.config import Config, load_config, with_substeps_scaled
 from vtao_lib.figures.rl import rollout_strip
 from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
@@ -98,8 +99,8 @@ def scripted_strip(cfg: Config, stage: int, bottle: int, path: Path) -> Path:
     return rollout_strip(record_frames(env, act, STRIP_FRAMES, EVAL_SEED + 100 * bottle), path)
 
 
-def run(config: str, episodes_per_bottle: int, stage: int) -> dict:
-    cfg = load_config(config)
+def run(config: str, episodes_per_bottle: int, stage: int, substeps_factor: int = 1) -> dict:
+    cfg = with_substeps_scaled(load_config(config), substeps_factor)
     episodes = gait_episodes(cfg, episodes_per_bottle, stage=stage)
     stage2 = {}
     if stage == 2:
@@ -115,6 +116,7 @@ def run(config: str, episodes_per_bottle: int, stage: int) -> dict:
         "config": str(config),
         "backend": cfg.env.backend,
         "stage": stage,
+        "substeps_factor": substeps_factor,
         "episodes": len(episodes),
         "honest_success": float(np.mean([e["honest_success"] for e in episodes])),
         "success": float(np.mean([e["success"] for e in episodes])),
@@ -132,11 +134,12 @@ def main() -> int:
     parser.add_argument("--episodes-per-bottle", type=int, default=2)
     parser.add_argument("--stage", type=int, choices=(1, 2), default=1)
     parser.add_argument("--out", default=None)
+    parser.add_argument("--substeps-factor", type=int, default=1)
     parser.add_argument("--strip", type=Path, default=None, help="PNG of one episode's frames")
     parser.add_argument("--strip-bottle", type=int, default=7)
     args = parser.parse_args()
     with stdout_for_json_only():
-        result = run(args.config, args.episodes_per_bottle, args.stage)
+        result = run(args.config, args.episodes_per_bottle, args.stage, args.substeps_factor)
         if args.strip is not None:
             scripted_strip(load_config(args.config), args.stage, args.strip_bottle, args.strip)
     emit_json(result, args.out)
