@@ -15,6 +15,9 @@ same arm and seed resumes from it. Curves land as they happen under ``--out``/<a
 - ``robustness_x<N>.json`` (``--substeps-factor N``): the final policy at N x the physics substeps, and the
   share of its honest successes it keeps, episode by episode against the final evaluation.
 
+The checkpoint folder (``--artifacts``/<arm>/<seed>/) also keeps ``best/``: the policy of the first
+evaluation with the best honest success (model, normaliser, state and that ``evaluation.json``).
+
     python benchmarks/study.py --arm honest_sac --seed 0 --minutes 40
 
 ``--stage 2`` trains the arm in stage 2 (bottle free) from its stage-1 checkpoint (weights, normaliser), into
@@ -64,6 +67,7 @@ from vtao_lib.study.learners import (
 ROOT = Path(__file__).resolve().parents[1]
 LOG_EVERY = 2048  # env steps between curve rows
 LAST_EVAL = "last_eval_episodes.json"  # the latest evaluation's episode summaries
+BEST = "best"  # checkpoint subfolder: the policy of the best honest evaluation
 DEMO_SEED = 70_000  # reset seeds of the recorded gait episodes (neither training's nor evaluation's)
 LADDER = (("first", 1e-9), ("30%", 0.30), ("60%", 0.60))  # rung name, honest evaluation success reached
 EVAL_COLUMNS = (
@@ -289,7 +293,11 @@ class ArmRun:
                     _write_text(path, kept.to_csv(index=False))
 
     def evaluate_and_checkpoint(self, model, timesteps: int) -> dict:
+        """Evaluate by the study's protocol, append the row, write the checkpoint; the policy of the best
+        honest evaluation so far is also kept in ``best/``."""
         seen = list(self.cfg.bottles.seen)
+        evals_path = self.dir / "evals.csv"
+        best_so_far = pd.read_csv(evals_path)["honest_success"].max() if evals_path.exists() else -1.0
         self.norm.training = False
         summaries = evaluate_protocol(
             model, self.norm, self.cfg, self.stage, seen, self.episodes_per_bottle, self.inputs
@@ -309,8 +317,20 @@ class ArmRun:
                 model.save_replay_buffer(str(tmp))
         state = {"identity": self.identity(), "timesteps": timesteps, "train_s": self.train_s}
         _write_text(self.ckpt / "state.json", json.dumps(state, default=float))
+        if row["honest_success"] > best_so_far:
+            self.keep_best(row)
         self.write_summary()
         return row
+
+    def keep_best(self, row: dict) -> None:
+        """Copy the checkpoint just written into ``best/`` (a policy folder ``benchmarks/replay.py`` reads)
+        with its evaluation row: final policies can drift past the gate after their best evaluation."""
+        best = self.ckpt / BEST
+        best.mkdir(exist_ok=True)
+        for name in ("model.zip", "vecnormalize.pkl", "state.json"):
+            with replacing(best / name) as tmp:
+                tmp.write_bytes((self.ckpt / name).read_bytes())
+        _write_text(best / "evaluation.json", json.dumps(row, default=float, indent=2))
 
     def stage2_check(self, model) -> dict:
         """The final stage-1 policy with the bottle free (stage 2), one episode per seen bottle: does the

@@ -158,6 +158,14 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     assert list(evals.timesteps)[0] == 64 and evals.timesteps.iloc[-1] == summary["timesteps"] >= 100
     assert set(summary["ladder"]) == {"first", "30%", "60%"} and summary["eval_episodes"] == 2
     assert summary["backend"] == "mujoco"
+    best_dir = tmp_path / "ckpt" / config.stem / "0" / "best"  # the first evaluation of the best score
+    best = json.loads((best_dir / "evaluation.json").read_text())
+    top = evals.honest_success.max()
+    assert (
+        best["honest_success"] == top
+        and best["timesteps"] == evals.timesteps[evals.honest_success == top].iloc[0]
+    )
+    assert (best_dir / "model.zip").stat().st_size > 0 and (best_dir / "vecnormalize.pkl").exists()
     stage2 = summary["stage2_under_stage1"]
     assert stage2["episodes"] == 2 and 0.0 <= stage2["upright_share"] <= 1.0 and stage2["mean_steps"] <= 8
     unseen = summary["unseen"]  # the 5 unseen bottles of the default profile, one episode each
