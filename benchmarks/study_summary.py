@@ -30,7 +30,7 @@ RUNGS = ("first", "30%", "60%")
 
 def arm_settings(arm: str) -> dict:
     """What distinguishes an arm: backend, learner and its inputs (``<arm>@<method>``: one of the paper's
-    methods on the arm's design), training signal, critic, prior, right pre-grasp."""
+    methods on the arm's design), training signal, critic, prior, the two hands' pre-grasps."""
     profile, _, method = arm.partition("@")
     cfg = load_config(ROOT / "config" / "study" / f"{profile}.yaml")
     signal = cfg.env.training_signal
@@ -59,6 +59,7 @@ def arm_settings(arm: str) -> dict:
         "training_signal": "+".join(parts) or "paper",
         "prior": prior,
         "right_pregrasp": cfg.env.right_pregrasp,
+        "left_pregrasp": cfg.env.left_pregrasp,
     }
 
 
@@ -101,10 +102,11 @@ def collect(runs: Path, pattern: str = "*/*/summary.json") -> tuple[pd.DataFrame
 def markdown(table: pd.DataFrame) -> str:
     """The table of arms (means over seeds) and what each reached."""
     lines = [
-        "| arm | backend | learner | inputs | training signal | critic | prior | right pre-grasp | seeds "
-        "| env steps | train min | steps/s | honest (final / best) | raw | cap angle (rad) | explained "
-        "| pen. (mm) | force (N) | left links on body | first honest success |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| arm | backend | learner | inputs | training signal | critic | prior | pre-grasps (right / left) "
+        "| seeds | env steps | train min | steps/s | honest (final / best) | raw | cap angle (rad) "
+        "| explained | pen. (mm) | force (N) | left links on body | first honest success "
+        "| 60 % reached (seeds) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for arm, group in table.groupby("arm", sort=False):
         first = group.iloc[0]
@@ -114,10 +116,18 @@ def markdown(table: pd.DataFrame) -> str:
             if len(hit)
             else "none"
         )
+        sixty = group["steps_to_60%"].dropna()
+        rung60 = (
+            f"{int(sixty.min()):,}-{int(sixty.max()):,} steps, "
+            f"{group['minutes_to_60%'].dropna().min():.0f}-{group['minutes_to_60%'].dropna().max():.0f} min "
+            f"({len(sixty)} of {len(group)})"
+            if len(sixty)
+            else f"none (0 of {len(group)})"
+        )
         speed = group["steps_per_s"].dropna()
         lines.append(
             f"| {arm} | {first.backend} | {first.algorithm} | {first.inputs} | {first.training_signal} "
-            f"| {first.critic} | {first.prior} | {first.right_pregrasp} "
+            f"| {first.critic} | {first.prior} | {first.right_pregrasp} / {first.left_pregrasp} "
             f"| {len(group)} "
             f"| {group.timesteps.mean():,.0f} | {group.train_minutes.mean():.0f} "
             f"| {f'{speed.mean():.0f}' if len(speed) else '-'} "
@@ -125,7 +135,7 @@ def markdown(table: pd.DataFrame) -> str:
             f"| {group.final_success.mean():.0%} | {group.cap_angle.mean():.2f} "
             f"| {group.explained_fraction.mean():.2f} "
             f"| {group.max_penetration_mm.mean():.1f} | {group.max_contact_force.mean():.1f} "
-            f"| {group.left_links_on_body.mean():.1f} | {ladder} |"
+            f"| {group.left_links_on_body.mean():.1f} | {ladder} | {rung60} |"
         )
     return "\n".join(lines) + "\n"
 
