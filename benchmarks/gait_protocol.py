@@ -99,8 +99,8 @@ def scripted_strip(cfg: Config, stage: int, bottle: int, path: Path) -> Path:
     return rollout_strip(record_frames(env, act, STRIP_FRAMES, EVAL_SEED + 100 * bottle), path)
 
 
-def run(config: str, episodes_per_bottle: int, stage: int, substeps_factor: int = 1) -> dict:
-    cfg = with_substeps_scaled(load_config(config), substeps_factor)
+def run(config: str, cfg: Config, episodes_per_bottle: int, stage: int, substeps_factor: int) -> dict:
+    """The protocol's JSON for ``cfg`` (loaded from ``config``, its physics already ``substeps_factor`` x)."""
     episodes = gait_episodes(cfg, episodes_per_bottle, stage=stage)
     stage2 = {}
     if stage == 2:
@@ -138,10 +138,11 @@ def main() -> int:
     parser.add_argument("--strip", type=Path, default=None, help="PNG of one episode's frames")
     parser.add_argument("--strip-bottle", type=int, default=7)
     args = parser.parse_args()
+    cfg = with_substeps_scaled(load_config(args.config), args.substeps_factor)
     with stdout_for_json_only():
-        result = run(args.config, args.episodes_per_bottle, args.stage, args.substeps_factor)
+        result = run(args.config, cfg, args.episodes_per_bottle, args.stage, args.substeps_factor)
         if args.strip is not None:
-            scripted_strip(load_config(args.config), args.stage, args.strip_bottle, args.strip)
+            scripted_strip(cfg, args.stage, args.strip_bottle, args.strip)
     emit_json(result, args.out)
     return 0
 

@@ -2,12 +2,12 @@
 steadies a bottle whose cap the other hand twists.
 
 The left hand keeps its orientation (fingers forward, +x; palm toward the bottle, -y; thumb on top): its
-palm rests beside the body's +y side, the four fingers curl round its far side to 45 degrees past +x, one
-above the other, and the thumb reaches round its near side (195 degrees), every pad a few millimetres off
-the surface. The joints and the forearm position come from a seeded least-squares fit of the hand's forward
-kinematics, with no link inside the body and the whole hand below the bottle's shoulder (the right hand
-twists the cap above it). :func:`wrap_squeeze_pose` refits the finger and thumb joints with the pads pressed
-into the body: the left hand's scripted hold.
+palm rests beside the body's +y side, the four fingers curl round its far side (``FINGER_ANGLES``), one
+above the other, and the thumb reaches round its near side (``THUMB_ANGLES``), every pad a few millimetres
+off the surface. The joints and the forearm position come from a seeded least-squares fit of the hand's
+forward kinematics, with no link inside the body and the whole hand below the bottle's shoulder (the
+right hand twists the cap above it). :func:`wrap_squeeze_pose` refits the finger and thumb joints with the
+pads pressed into the body: the left hand's scripted hold.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ from scipy.optimize import least_squares
 
 from vtao_lib.assets.bottles import Bottle
 from vtao_lib.assets.hand_model import (
-    COUPLED_JOINTS,
     JOINT_LIMITS,
     JOINT_NAMES,
     KEYPOINT_NAMES,
@@ -27,7 +26,7 @@ from vtao_lib.assets.hand_model import (
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.hand_geometry import PALM_CENTRE_LOCAL
 from vtao_lib.sim.pregrasp import FINGERTIP_CLEARANCE, FINGERTIP_RADIUS, LEFT_HAND_ROTATION
-from vtao_lib.sim.targets import ACTUATED
+from vtao_lib.sim.targets import ACTUATED, COUPLED
 
 # Where round the body (0: +x, 90 degrees: the palm's side) the four fingertips and the thumb tip may end.
 FINGER_ANGLES = np.deg2rad((-60.0, -15.0))
@@ -50,9 +49,7 @@ WRAP_GUESS = {
     "LFJ1": 1.02, "THJ4": -1.02, "THJ3": 1.22, "THJ2": 0.21, "THJ1": -0.52, "THJ0": -1.5,
 }  # fmt: skip
 WRAP_STARTS = 2
-_SOLVED = [k for k, name in enumerate(JOINT_NAMES) if name not in COUPLED_JOINTS]  # [20] actuated
-_FINGERS = [k for k in _SOLVED if not JOINT_NAMES[k].startswith("WR")]  # [18]: what the squeeze moves
-_COUPLED = [(JOINT_NAMES.index(j0), JOINT_NAMES.index(j1)) for j0, j1 in COUPLED_JOINTS.items()]
+_FINGERS = [k for k in ACTUATED if not JOINT_NAMES[k].startswith("WR")]  # [18]: what the squeeze moves
 _TIPS = [KEYPOINT_NAMES.index(name) for name in TIP_HEIGHTS]
 _DIGIT_POINTS = [[KEYPOINT_NAMES.index(f"{d}_{p}") for p in ("proximal", "middle", "distal", "tip")] for d in
                  ("th", "ff", "mf", "rf", "lf")]  # fmt: skip
@@ -86,9 +83,16 @@ def _tip_residuals(bottle: Bottle, tips: np.ndarray, gap: float) -> np.ndarray:
 
 
 def _coupled(q: np.ndarray) -> np.ndarray:
-    for j0, j1 in _COUPLED:
-        q[j0] = q[j1]
+    """``q`` [24] with each coupled distal joint (J0) following its J1."""
+    q[COUPLED[:, 0]] = q[COUPLED[:, 1]]
     return q
+
+
+def _actuated_pose(x: np.ndarray) -> np.ndarray:
+    """[24] the pose with the 20 actuated joints at ``x`` [20], the coupled ones following."""
+    q = np.zeros(len(JOINT_NAMES))
+    q[ACTUATED] = x
+    return _coupled(q)
 
 
 def _hand_points(q: np.ndarray, root: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -118,23 +122,21 @@ def solve_left_wrap(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
     fits of the 20 actuated joints and the forearm position from ``WRAP_GUESS`` and the seeded guesses."""
     h = grasp_height(bottle)
     palm_target = np.array([0.0, body_radius_at(bottle, h) + PALM_GAP, h])
-    n = len(_SOLVED)
+    n = len(ACTUATED)
     root0 = palm_target - LEFT_HAND_ROTATION @ np.array([0.0, -0.011, 0.325])  # the palm 0.325 m out
-    lo = np.concatenate([JOINT_LIMITS[_SOLVED, 0], root0 - 0.2])
-    hi = np.concatenate([JOINT_LIMITS[_SOLVED, 1], root0 + 0.2])
+    lo = np.concatenate([JOINT_LIMITS[ACTUATED, 0], root0 - 0.2])
+    hi = np.concatenate([JOINT_LIMITS[ACTUATED, 1], root0 + 0.2])
 
     def residuals(x: np.ndarray) -> np.ndarray:
-        q = np.zeros(len(JOINT_NAMES))
-        q[_SOLVED] = x[:n]
-        tips, palm, points = _hand_points(_coupled(q), x[n:])
+        tips, palm, points = _hand_points(_actuated_pose(x[:n]), x[n:])
         return np.concatenate(
             [_tip_residuals(bottle, tips, FINGERTIP_CLEARANCE), palm - palm_target,
              _clearance_residuals(bottle, points),
              0.003 * x[:n]]
         )  # fmt: skip
 
-    guesses = [np.array([WRAP_GUESS[JOINT_NAMES[k]] for k in _SOLVED])] + [
-        np.random.default_rng(start).uniform(JOINT_LIMITS[_SOLVED, 0], JOINT_LIMITS[_SOLVED, 1]) * 0.6
+    guesses = [np.array([WRAP_GUESS[JOINT_NAMES[k]] for k in ACTUATED])] + [
+        np.random.default_rng(start).uniform(JOINT_LIMITS[ACTUATED, 0], JOINT_LIMITS[ACTUATED, 1]) * 0.6
         for start in range(WRAP_STARTS)
     ]
     best = None
@@ -143,9 +145,7 @@ def solve_left_wrap(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
         sol = least_squares(residuals, x0, bounds=(lo, hi))
         if best is None or sol.cost < best.cost:
             best = sol
-    q = np.zeros(len(JOINT_NAMES))
-    q[_SOLVED] = best.x[:n]
-    return _coupled(q), best.x[n:]
+    return _actuated_pose(best.x[:n]), best.x[n:]
 
 
 def wrap_squeeze_pose(home: np.ndarray, root: np.ndarray, bottle: Bottle, press: float) -> np.ndarray:
