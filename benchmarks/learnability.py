@@ -28,10 +28,10 @@ from vtao_lib.config import load_config, to_dict, with_substeps_scaled
 from vtao_lib.figures.rl import rollout_strip
 from vtao_lib.figures.study import plot_training_curves
 from vtao_lib.rl.episode_stats import EpisodeStatsCallback, append_csv_row, window_means
+from vtao_lib.rl.learners import make_learner
 from vtao_lib.study.learners import (
+    arm_vec_env,
     evaluate,
-    make_learner,
-    make_vec_env,
     rollout_frames,
 )
 
@@ -66,7 +66,7 @@ class PeriodicEval(BaseCallback):
 
 def _load_stage(cfg, stage: int, out: Path) -> tuple[PPO, VecNormalize]:
     """The saved model of a stage and the observation normaliser it was trained behind."""
-    norm = VecNormalize.load(str(out / f"stage{stage}_vecnormalize.pkl"), make_vec_env(cfg, stage, 1, 0))
+    norm = VecNormalize.load(str(out / f"stage{stage}_vecnormalize.pkl"), arm_vec_env(cfg, stage, 1, 0))
     return PPO.load(str(out / f"stage{stage}_model.zip"), device="cpu"), norm
 
 
@@ -92,7 +92,7 @@ def train_stage(cfg, stage: int, out: Path, init_from: Path | None, seed: int):
     lc = cfg.learnability
     model_path, norm_path = out / f"stage{stage}_model.zip", out / f"stage{stage}_vecnormalize.pkl"
     steps = lc.stage1_timesteps if stage == 1 else lc.stage2_timesteps
-    venv = make_vec_env(cfg, stage, lc.n_envs, seed)
+    venv = arm_vec_env(cfg, stage, lc.n_envs, seed)
     if init_from is not None:
         norm = VecNormalize.load(str(init_from.with_name(f"stage{stage - 1}_vecnormalize.pkl")), venv)
         model = PPO.load(str(init_from), env=norm, device="cpu")

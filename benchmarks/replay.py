@@ -23,13 +23,13 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.config import Config, config_from_dict, load_config, merge_profiles, to_dict
 from vtao_lib.figures.rl import rollout_strip
-from vtao_lib.study.learner_inputs import LearnerInputs, learner_inputs
+from vtao_lib.rl.learner_inputs import LearnerInputs, learner_inputs
+from vtao_lib.rl.learners import load_learner
 from vtao_lib.study.learners import (
     EVAL_SEED,
     PRIVILEGED,
+    arm_vec_env,
     evaluate_protocol,
-    load_learner,
-    make_vec_env,
     rollout_frames,
 )
 
@@ -54,7 +54,7 @@ def load_policy(path: Path, config: str | None, encoder: Path | None = None):
         inputs = learner_inputs(identity.get("variant"), encoder, cfg)
     except (ValueError, FileNotFoundError) as err:
         raise SystemExit(f"replay: {err}") from err
-    norm = VecNormalize.load(str(folder / "vecnormalize.pkl"), make_vec_env(cfg, 1, 1, 0, inputs=inputs))
+    norm = VecNormalize.load(str(folder / "vecnormalize.pkl"), arm_vec_env(cfg, 1, 1, 0, inputs=inputs))
     norm.training = False
     return load_learner(model_path, cfg.learnability), norm, cfg, inputs
 

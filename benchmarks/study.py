@@ -22,10 +22,12 @@ evaluation with the best honest success (model, normaliser, state and that ``eva
 
 ``--stage 2`` trains the arm in stage 2 (bottle free) from its stage-1 checkpoint (weights, normaliser), into
 ``<arm>/<seed>/stage2/``; its checkpoint records the stage-1 weights' hash, so new stage-1 weights never
-resume stale stage-2 ones.
+resume stale stage-2 ones. An arm with ``learnability.stage1_arm`` set has no stage 1 of its own: its stage 2
+starts from that arm's stage-1 checkpoint (e.g. the same learner with the left hand's hold scripted in
+stage 2, ``learnability.left_hold``). Stage 2 is evaluated at 0 steps too: the stage-1 policy, bottle free.
 
 ``--variant NAME [--encoder PATH]`` trains one of the paper's methods on the arm's design instead of the
-privileged learner (``vtao_lib/study/learner_inputs.py``): the method's inputs, its frozen encoder and its
+privileged learner (``vtao_lib/rl/learner_inputs.py``): the method's inputs, its frozen encoder and its
 features extractor, the arm's actions, training signal and critic; it runs as the arm ``<arm>@<NAME>``.
 
     python benchmarks/study.py --arm gait_params_guard_asym_ppo_mujoco --variant VTAO \
@@ -51,16 +53,14 @@ from stable_baselines3.common.vec_env import VecNormalize
 from vtao_lib.atomic import replacing, write_atomic
 from vtao_lib.config import load_config, to_dict, with_substeps_scaled
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
+from vtao_lib.rl.learner_inputs import learner_inputs
+from vtao_lib.rl.learners import load_learner, make_learner, make_normaliser
 from vtao_lib.run_identity import without_added_defaults
 from vtao_lib.study.critic_warmup import CriticWarmup
 from vtao_lib.study.demonstrations import clone_into_ppo, record_gait
-from vtao_lib.study.learner_inputs import learner_inputs
 from vtao_lib.study.learners import (
+    arm_vec_env,
     evaluate_protocol,
-    load_learner,
-    make_learner,
-    make_normaliser,
-    make_vec_env,
     observation_keys,
 )
 
@@ -188,9 +188,16 @@ class ArmRun:
         self.arm = config.stem if variant is None else f"{config.stem}@{self.inputs.variant}"
         self.seed, self.episodes_per_bottle, self.stage = seed, episodes_per_bottle, stage
         self.encoder_sha256 = hashlib.sha256(Path(encoder).read_bytes()).hexdigest() if encoder else None
-        self.stage1_ckpt = artifacts / self.arm / str(seed)
+        stage1_arm = self.cfg.learnability.stage1_arm
+        if stage1_arm and stage == 1:
+            raise SystemExit(
+                f"arm {self.arm} starts stage 2 from {stage1_arm}'s stage 1: run it with --stage 2"
+            )
+        if stage1_arm and variant is not None:
+            stage1_arm = f"{stage1_arm}@{self.inputs.variant}"
+        self.stage1_ckpt = artifacts / (stage1_arm or self.arm) / str(seed)
         self.dir = out / self.arm / str(seed) / ("stage2" if stage == 2 else "")
-        self.ckpt = self.stage1_ckpt / ("stage2" if stage == 2 else "")
+        self.ckpt = artifacts / self.arm / str(seed) / ("stage2" if stage == 2 else "")
         if stage == 2 and not (self.stage1_ckpt / "model.zip").is_file():
             raise SystemExit(
                 f"stage 2 of {self.arm}/{seed} needs its stage-1 checkpoint in {self.stage1_ckpt}"
@@ -225,7 +232,7 @@ class ArmRun:
     def build(self):
         """A new learner, or the checkpointed one when its identity matches; CSVs trimmed to it."""
         lc = self.cfg.learnability
-        venv = make_vec_env(
+        venv = arm_vec_env(
             self.cfg, self.stage, lc.n_envs, self.seed, training_signal=True, inputs=self.inputs
         )
         state_path = self.ckpt / "state.json"
@@ -251,6 +258,7 @@ class ArmRun:
             self.norm = VecNormalize.load(str(self.stage1_ckpt / "vecnormalize.pkl"), venv)
             model = load_learner(self.stage1_ckpt / "model.zip", lc, self.norm)
             model.num_timesteps = 0  # stage 2 counts its own steps
+            self.evaluate_and_checkpoint(model, 0)  # the stage-1 policy, bottle free
             return model
         self.norm = make_normaliser(venv, lc.gamma)
         model = make_learner(self.norm, lc, self.seed, self.inputs.policy_kwargs(self.cfg))

@@ -7,7 +7,7 @@ from gymnasium import spaces
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.env_util import DummyVecEnv
 
-from vtao_lib.study.asymmetric import AsymmetricActorCriticPolicy, AsymmetricSACPolicy, SubsetExtractor
+from vtao_lib.rl.asymmetric import AsymmetricActorCriticPolicy, AsymmetricSACPolicy, SubsetExtractor
 
 
 class _DictEnv:
@@ -81,7 +81,7 @@ def test_a_checkpoint_loads_after_its_policy_module_moved(tmp_path):
     import zipfile
 
     from vtao_lib.config import load_config
-    from vtao_lib.study.learners import load_learner
+    from vtao_lib.rl.learners import load_learner
 
     lc = load_config("config/study/asym_explained_ppo_mujoco.yaml").learnability
     model = PPO(AsymmetricActorCriticPolicy, DummyVecEnv([_gym_env]), n_steps=8, batch_size=8, device="cpu")
@@ -92,7 +92,7 @@ def test_a_checkpoint_loads_after_its_policy_module_moved(tmp_path):
             data = old.read(item)
             if item.filename == "data":
                 # the same length, so the pickle stays valid and names a module that does not exist
-                here, gone = b"vtao_lib.study.asymmetric", b"vtao_lib.gone_.asymmetric"
+                here, gone = b"vtao_lib.rl.asymmetric", b"vtao_lib.go.asymmetric"
                 text = data.decode()
                 start = text.index('":serialized:": "', text.index('"policy_class"')) + len(
                     '":serialized:": "'

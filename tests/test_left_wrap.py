@@ -90,3 +90,45 @@ def test_the_wrap_holds_a_free_bottle_while_the_pinch_twists_its_cap(profile):
         assert np.arccos(rot[2, 2]) < 0.2 and abs(np.arctan2(rot[1, 0], rot[0, 0])) < 0.2
     finally:
         env.close()
+
+
+def test_left_hold_scripts_the_left_hand_in_stage_2_and_adds_the_scaled_residual():
+    """``learnability.left_hold``: in stage 2 the right hand's 20 components are the policy's, the left's 26
+    the hold whatever the policy's left part (residual 0), which keeps a free bottle upright with at least
+    two left links on it; with ``left_hold_residual`` 0.1 the left part is that hold + 0.1 x the policy's,
+    clipped to [-1, 1]. Stage 1 takes the policy's action as it is."""
+    from vtao_lib.study.learners import learner_env
+
+    def applied_actions(cfg, stage, actions):
+        env = learner_env(cfg, stage, bottles=[7], episode_length=len(actions) + 1)
+        try:
+            env.reset(seed=0)
+            applied, inner = [], env.env.step
+            env.env.step = lambda a: (applied.append(np.array(a)), inner(a))[1]
+            for action in actions:
+                env.step(action)
+            return np.array(applied), env.unwrapped
+        finally:
+            env.close()
+
+    cfg = load_config("config/study/pinch_wrap_hold_guard_asym_explained_ppo_mujoco.yaml")
+    rng = np.random.default_rng(0)
+    actions = np.zeros((30, 46))
+    actions[:, 20:] = rng.uniform(-1, 1, (30, 26))  # the policy's left part: ignored at residual 0
+    applied, env = applied_actions(cfg, 2, actions)
+    hold = applied[0, 20:]
+    np.testing.assert_array_equal(applied[:, :20], 0.0)
+    np.testing.assert_array_equal(applied[:, 20:], np.tile(hold, (30, 1)))
+    assert np.abs(hold[:20]).max() > 0.05 and np.all(hold[20:] == 0.0)  # fingers close, the base stays
+    pos, rot = env.scene.bottle_frame()
+    assert np.arccos(rot[2, 2]) < 0.1 and env.scene.left_links_on_body() >= 2
+
+    stage1 = learner_env(cfg, 1, bottles=[7], episode_length=2)
+    assert isinstance(stage1, BimanualBottleCapEnv)  # nothing between the policy and the env
+    stage1.close()
+
+    residual = load_config("config/study/pinch_wrap_holdres_guard_asym_explained_ppo_mujoco.yaml")
+    ramp = np.tile(np.linspace(-1, 1, 46), (2, 1))
+    applied, _ = applied_actions(residual, 2, ramp)
+    np.testing.assert_allclose(applied[:, :20], ramp[:, :20])
+    np.testing.assert_allclose(applied[:, 20:], np.clip(hold + 0.1 * ramp[:, 20:], -1, 1), atol=1e-12)

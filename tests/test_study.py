@@ -1,6 +1,7 @@
 """The learnability study's machinery: honesty-aware training, arm configs, and tiny resumable arm runs."""
 
 import dataclasses
+import hashlib
 import json
 import subprocess
 import sys
@@ -214,9 +215,22 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
     stage2 = _run(config, tmp_path, 70, "--stage", "2")
     summary2 = json.loads(stage2.stdout)
     assert summary2["stage"] == 2 and summary2["timesteps"] >= 70
-    assert list(pd.read_csv(run_dir / "stage2" / "evals.csv").timesteps)[0] == 64
+    assert list(pd.read_csv(run_dir / "stage2" / "evals.csv").timesteps)[:2] == [0, 64]  # 0: stage 1's
     state2 = json.loads((tmp_path / "ckpt" / config.stem / "0" / "stage2" / "state.json").read_text())
-    assert len(state2["identity"]["stage1_sha256"]) == 64
+    stage1_weights = (tmp_path / "ckpt" / config.stem / "0" / "model.zip").read_bytes()
+    assert state2["identity"]["stage1_sha256"] == hashlib.sha256(stage1_weights).hexdigest()
+    if "ppo" in base:  # an arm whose stage 2 starts from another arm's stage 1, into its own folders
+        borrower = tmp_path / "borrower.yaml"
+        borrower.write_text(f"inherit: {config}\nlearnability:\n  stage1_arm: {config.stem}\n")
+        cmd = [sys.executable, str(ROOT / "benchmarks" / "study.py"), "--config", str(borrower)]
+        cmd += ["--steps", "70", "--out", str(tmp_path / "runs"), "--artifacts", str(tmp_path / "ckpt")]
+        refused = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert refused.returncode != 0 and f"from {config.stem}'s stage 1" in refused.stderr
+        _run(borrower, tmp_path, 70, "--stage", "2")
+        own = json.loads((tmp_path / "ckpt" / "borrower" / "0" / "stage2" / "state.json").read_text())
+        assert own["identity"]["stage1_sha256"] == state2["identity"]["stage1_sha256"]
+        assert (tmp_path / "runs" / "borrower" / "0" / "stage2" / "evals.csv").exists()
+        assert not (tmp_path / "ckpt" / "borrower" / "0" / "model.zip").exists()
     # The same arm with another setting refuses to overwrite the record of the first.
     config.write_text(config.read_text().replace("eval_every: 64", "eval_every: 96"))
     before = (run_dir / "evals.csv").read_bytes()
@@ -230,12 +244,13 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
 def test_behaviour_cloning_fits_the_demonstrated_actions_and_returns():
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from vtao_lib.rl.learners import make_learner
     from vtao_lib.study.demonstrations import Demonstrations, clone_into_ppo
-    from vtao_lib.study.learners import make_learner, make_vec_env
+    from vtao_lib.study.learners import arm_vec_env
 
     cfg = load_config(ROOT / "config" / "study" / "honest_ppo_mujoco.yaml")
     lc = dataclasses.replace(cfg.learnability, n_steps=32, batch_size=32, net_arch=[64, 64])
-    norm = VecNormalize(make_vec_env(cfg, 1, 1, 0, training_signal=True), norm_reward=True, gamma=lc.gamma)
+    norm = VecNormalize(arm_vec_env(cfg, 1, 1, 0, training_signal=True), norm_reward=True, gamma=lc.gamma)
     model = make_learner(norm, lc, 0)
     rng = np.random.default_rng(0)
     n = 200

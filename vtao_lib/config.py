@@ -211,6 +211,11 @@ class LearnabilityConfig:
     )
     gait_parameters: bool = _f(doc="the policy's action is the gait's press and amplitude (2 numbers)")
     left_only: bool = _f(doc="the policy acts on the left hand only; the right plays the scripted twist")
+    left_hold: bool = _f(doc="stage 2: the left hand plays the wrap's scripted hold (+ left_hold_residual)")
+    left_hold_residual: float = _f(
+        lo=0.0, hi=1.0, doc="under left_hold, this times the policy's left action is added to the hold"
+    )
+    stage1_arm: str = _f(doc="stage 2 starts from this arm's stage-1 checkpoint; empty: the arm's own")
     gait_press_range: list = _f(doc="[lo, hi] of the gait's press (J2 action) under gait_parameters")
     gait_amplitude_range: list = _f(doc="[lo, hi] of the gait's sweep amplitude (J3 action)")
     critic_warmup_steps: int = _f(lo=0, doc="PPO: env steps whose updates train the critic only")
@@ -549,6 +554,15 @@ def _check_consistency(cfg: Config) -> None:
         raise ConfigError(
             "config key 'learnability.gait_parameters': expected residual_scale 0 with it (one or the other "
             f"action space), got residual_scale {lc.residual_scale}"
+        )
+    if lc.left_hold and lc.left_only:
+        raise ConfigError(
+            "config key 'learnability.left_hold': expected left_only false with it (both set the left hand)"
+        )
+    if lc.left_hold and cfg.env.left_pregrasp != "wrap":
+        raise ConfigError(
+            "config key 'learnability.left_hold': the scripted hold is the wrap's, expected "
+            f"env.left_pregrasp 'wrap', got {cfg.env.left_pregrasp!r}"
         )
     for key in ("gait_press_range", "gait_amplitude_range"):
         value = getattr(lc, key)

@@ -37,7 +37,7 @@ import pandas as pd
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 from vtao_lib.cli import method_parser
 from vtao_lib.config import Config, load_config, to_dict
@@ -46,8 +46,8 @@ from vtao_lib.models.encoder import FrozenEncoder, resolve_device
 from vtao_lib.provenance import provenance
 from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
+from vtao_lib.rl.learners import make_learner, make_vec_env
 from vtao_lib.rl.policies import open_encoder, policy_spec
-from vtao_lib.rl.ppo_settings import ppo_settings
 from vtao_lib.rl.stage_checkpoint import (
     CHECKPOINTS,
     STATE,
@@ -58,7 +58,6 @@ from vtao_lib.rl.stage_checkpoint import (
     write_json,
 )
 from vtao_lib.run_identity import differences, input_digests, set_aside
-from vtao_lib.sim.env import BimanualBottleCapEnv
 
 CREATED_BY = "vtao_lib.rl.curriculum"
 METADATA, PROGRESS, TENSORBOARD = "metadata.json", "progress.csv", "tensorboard"
@@ -94,37 +93,21 @@ def training_definition(cfg: Config) -> dict:
 
 
 # ----- envs, encoder, PPO -------------------------------------------------------------------------------
-def make_vec_env(cfg: Config, stage: int, obs_keys: tuple[str, ...], n_envs: int) -> VecEnv:
-    """``n_envs`` stage envs on the seen bottles (forked workers when more than one), with episode stats."""
-
-    def make() -> BimanualBottleCapEnv:
-        return BimanualBottleCapEnv(stage=stage, bottles="seen", obs_keys=obs_keys, config=cfg)
-
-    fns = [make] * n_envs
-    return VecMonitor(SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns))
-
-
 def make_policy_env(
     cfg: Config, variant_name: str, stage: int, encoder: FrozenEncoder | None, device
 ) -> VecEnv:
-    """The envs as the method's policy sees them: raw observations, or {h_fs, proprio} with an encoder."""
+    """The envs as the method's policy sees them (``rl.n_envs`` stage envs on the seen bottles, with
+    episode stats): raw observations, or {h_fs, proprio} with an encoder."""
     obs_keys, _, _ = policy_spec(variant_name, cfg)
-    venv = make_vec_env(cfg, stage, obs_keys, cfg.rl.n_envs)
+    venv = VecMonitor(make_vec_env(cfg, stage, cfg.rl.n_envs, obs_keys))
     return EncoderFeatures(venv, encoder, device) if encoder is not None else venv
 
 
 def new_ppo(cfg: Config, variant_name: str, venv: VecEnv, seed: int, device, tensorboard: Path) -> PPO:
-    """A fresh PPO with the rl settings of ``cfg`` and the method's policy."""
-    return PPO(
-        "MultiInputPolicy",
-        venv,
-        **ppo_settings(cfg.rl),
-        policy_kwargs=policy_spec(variant_name, cfg)[2],
-        tensorboard_log=str(tensorboard),
-        seed=1000 * seed,
-        device=device,
-        verbose=0,
-    )
+    """A fresh PPO with the rl settings of ``cfg`` and the method's policy (its features extractor)."""
+    kwargs = policy_spec(variant_name, cfg)[2]
+    extractor = {key: kwargs[key] for key in ("features_extractor_class", "features_extractor_kwargs")}
+    return make_learner(venv, cfg.rl, 1000 * seed, extractor, device, tensorboard)
 
 
 def load_stage_weights(model: PPO, init_from: Path, variant_name: str, device) -> None:

@@ -2,27 +2,25 @@
 
 This is the learnability check of the simulated task (benchmarks/learnability.py), not one of the paper's
 methods: the paper's policies never see the object state (except the Base+Obj baseline). Every function
-takes ``inputs`` (``study/learner_inputs.py``) to train and evaluate one of the paper's methods on an arm's
+takes ``inputs`` (``rl/learner_inputs.py``) to train and evaluate one of the paper's methods on an arm's
 design instead.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
-from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from vtao_lib.config import Config, LearnabilityConfig
-from vtao_lib.rl.ppo_settings import ppo_settings
+from vtao_lib.config import Config
+from vtao_lib.rl import learners
+from vtao_lib.rl.asymmetric import CRITIC_ONLY_KEYS
+from vtao_lib.rl.learner_inputs import LearnerInputs
 from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
-from vtao_lib.study.asymmetric import CRITIC_ONLY_KEYS, AsymmetricActorCriticPolicy, AsymmetricSACPolicy
 from vtao_lib.study.gait_parameters import GaitParameters
-from vtao_lib.study.learner_inputs import LearnerInputs, normalised_keys
+from vtao_lib.study.left_hold import LeftHold
 from vtao_lib.study.left_policy import LeftHandPolicy
 from vtao_lib.study.residual import GaitResidual, learner_gait
 
@@ -40,6 +38,28 @@ def observation_keys(cfg: Config, inputs: LearnerInputs = PRIVILEGED) -> tuple[s
     return inputs.env_keys(cfg) + relative + critic
 
 
+def arm_design(cfg: Config, stage: int) -> learners.EnvDesign:
+    """The arm's action design around one env: the gait under a residual policy when
+    ``learnability.residual_scale`` > 0 (``study/residual.py``), or the gait's settings as the action with
+    ``learnability.gait_parameters`` (``study/gait_parameters.py``), or the left hand's part alone with
+    ``learnability.left_only`` (``study/left_policy.py``); in stage 2 the left hand plays the wrap's
+    scripted hold with ``learnability.left_hold`` (``study/left_hold.py``)."""
+    lc = cfg.learnability
+
+    def design(env: gym.Env) -> gym.Env:
+        if lc.left_hold and stage == 2:
+            env = LeftHold(env, cfg.env, lc.left_hold_residual)
+        if lc.left_only:
+            return LeftHandPolicy(env, cfg.env)
+        if lc.gait_parameters:
+            return GaitParameters(env, cfg.env, learner_gait(cfg), lc)
+        if lc.residual_scale > 0:
+            return GaitResidual(env, cfg.env, learner_gait(cfg), lc.residual_scale)
+        return env
+
+    return design
+
+
 def learner_env(
     cfg: Config,
     stage: int,
@@ -49,10 +69,8 @@ def learner_env(
     inputs: LearnerInputs = PRIVILEGED,
     **kwargs,
 ) -> gym.Env:
-    """One env as the learner sees it: its observation keys (and ``extra_obs_keys``, e.g. for a figure), and
-    the gait under a residual policy when ``learnability.residual_scale`` > 0 (``study/residual.py``), or
-    the gait's settings as the action with ``learnability.gait_parameters`` (``study/gait_parameters.py``), or
-    the left hand's part alone with ``learnability.left_only`` (``study/left_policy.py``)."""
+    """One env as the learner sees it: its observation keys (and ``extra_obs_keys``, e.g. for a figure)
+    through the arm's action design (:func:`arm_design`)."""
     env = BimanualBottleCapEnv(
         stage=stage,
         bottles=bottles,
@@ -61,24 +79,10 @@ def learner_env(
         training_signal=training_signal,
         **kwargs,
     )
-    lc = cfg.learnability
-    if lc.left_only:
-        return LeftHandPolicy(env, cfg.env)
-    if lc.gait_parameters:
-        return GaitParameters(env, cfg.env, learner_gait(cfg), lc)
-    return GaitResidual(env, cfg.env, learner_gait(cfg), lc.residual_scale) if lc.residual_scale > 0 else env
+    return arm_design(cfg, stage)(env)
 
 
-def _env_factory(cfg: Config, stage: int, bottles, seed: int, training_signal: bool, inputs: LearnerInputs):
-    def make():
-        env = learner_env(cfg, stage, bottles, training_signal, inputs=inputs)
-        env.reset(seed=seed)
-        return env
-
-    return make
-
-
-def make_vec_env(
+def arm_vec_env(
     cfg: Config,
     stage: int,
     n_envs: int,
@@ -87,50 +91,20 @@ def make_vec_env(
     training_signal: bool = False,
     inputs: LearnerInputs = PRIVILEGED,
 ) -> VecEnv:
-    """n_envs workers (subprocesses when more than one), each seeded differently; ``training_signal``
-    turns on the config's honesty-aware training (``env.training_signal``) in every worker; the workers'
-    observations through the method's encoder when ``inputs`` has one."""
-    fns = [_env_factory(cfg, stage, bottles, seed + k, training_signal, inputs) for k in range(n_envs)]
-    venv = SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns)
-    venv.seed(seed)
-    return inputs.wrap(venv)
-
-
-def make_normaliser(venv: VecEnv, gamma: float) -> VecNormalize:
-    """Running standardisation of the observations (images excepted) and of the rewards."""
-    keys = normalised_keys(venv.observation_space)
-    return VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=gamma, norm_obs_keys=keys)
-
-
-def make_learner(
-    venv: VecEnv, lc: LearnabilityConfig, seed: int, extractor: dict | None = None
-) -> BaseAlgorithm:
-    """The config's learner (``lc.algorithm``: PPO or SAC) with its learnability settings; ``extractor``:
-    a method's features extractor (``LearnerInputs.policy_kwargs``), else the state is flattened."""
-    common = {"seed": seed, "device": "cpu", "verbose": 0}
-    extractor = extractor or {}
-    if extractor and not lc.asymmetric_critic:
-        raise ValueError("a method's inputs on a study arm need learnability.asymmetric_critic: true")
-    if lc.algorithm == "sac":
-        policy = AsymmetricSACPolicy if lc.asymmetric_critic else "MultiInputPolicy"
-        sac = {
-            key: getattr(lc, key) for key in ("buffer_size", "learning_starts", "batch_size", "learning_rate")
-        }
-        kwargs = {"net_arch": list(lc.net_arch), **extractor}
-        return SAC(policy, venv, gamma=lc.gamma, policy_kwargs=kwargs, **sac, **common)
-    policy = AsymmetricActorCriticPolicy if lc.asymmetric_critic else "MultiInputPolicy"
-    kwargs = {"net_arch": list(lc.net_arch), "log_std_init": lc.log_std_init, **extractor}
-    return PPO(
-        policy, venv, **ppo_settings(lc), target_kl=lc.target_kl or None, policy_kwargs=kwargs, **common
+    """The arm's n_envs workers (``rl.learners.make_vec_env``), each seeded differently, through the arm's
+    design; ``training_signal``: the config's honesty-aware training; the workers' observations through
+    the method's encoder when ``inputs`` has one."""
+    venv = learners.make_vec_env(
+        cfg,
+        stage,
+        n_envs,
+        observation_keys(cfg, inputs),
+        seed,
+        bottles,
+        training_signal,
+        arm_design(cfg, stage),
     )
-
-
-def load_learner(path: str | Path, lc: LearnabilityConfig, env: VecEnv | None = None) -> BaseAlgorithm:
-    """A saved learner of the config's kind; its policy class is the config's, not the one pickled in the
-    zip (which names the module it lived in when saved: checkpoints outlive a move of the code)."""
-    algo, policy = (SAC, AsymmetricSACPolicy) if lc.algorithm == "sac" else (PPO, AsymmetricActorCriticPolicy)
-    custom = {"policy_class": policy} if lc.asymmetric_critic else None
-    return algo.load(str(path), env=env, device="cpu", custom_objects=custom)
+    return inputs.wrap(venv)
 
 
 def policy_action(

@@ -17,9 +17,8 @@ import numpy as np
 from gymnasium import spaces
 
 from vtao_lib.config import Config, EnvConfig
+from vtao_lib.rl.asymmetric import PHASE_KEY
 from vtao_lib.sim.scripted import GAITS, GaitSettings, backend_gait, gait_period
-
-PHASE_KEY = "gait_phase"  # [3]: sin and cos of the gait cycle's phase, the share of the episode elapsed
 
 
 def learner_gait(cfg: Config) -> GaitSettings:
@@ -30,7 +29,8 @@ def learner_gait(cfg: Config) -> GaitSettings:
 
 
 class GaitClock(gym.Wrapper):
-    """Counts the episode's control steps and adds the gait's phase (``PHASE_KEY``) to the observation."""
+    """Counts the episode's control steps and adds the gait's phase (``PHASE_KEY`` [3]: sin and cos of the
+    gait cycle's phase, the share of the episode elapsed) to the observation."""
 
     def __init__(self, env: gym.Env, env_cfg: EnvConfig, period_s: float):
         super().__init__(env)

@@ -21,9 +21,8 @@ from stable_baselines3.common.preprocessing import get_flattened_obs_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, MlpExtractor
 from stable_baselines3.sac.policies import MultiInputPolicy as SACMultiInputPolicy
 
-from vtao_lib.study.residual import PHASE_KEY
-
 CRITIC_ONLY_KEYS = ("cap_state",)
+PHASE_KEY = "gait_phase"  # [3] the study's gait-driven designs add (study/residual.py's GaitClock)
 DESIGN_KEYS = (PHASE_KEY,)  # what an arm's action design adds to every network's inputs
 
 

@@ -1,4 +1,4 @@
-"""What a study learner's policy observes: the privileged state, or what one of the paper's methods sees.
+"""What a learner's policy observes: the privileged state, or what one of the paper's methods sees.
 
 The study's arms train on the privileged state (joint_pos, joint_vel, object_state), flattened. Item 3 of
 the study puts a method of the paper on an arm's design (its actions, training signal and critic): the
@@ -19,9 +19,9 @@ from stable_baselines3.common.vec_env import VecEnv
 from vtao_lib.config import Config
 from vtao_lib.experiments import get_variant
 from vtao_lib.models.encoder import FrozenEncoder
+from vtao_lib.rl.asymmetric import CRITIC_ONLY_KEYS, DESIGN_KEYS
 from vtao_lib.rl.encoder_features import EncoderFeatures, encoder_observation
 from vtao_lib.rl.policies import open_encoder, policy_spec
-from vtao_lib.study.asymmetric import CRITIC_ONLY_KEYS, DESIGN_KEYS
 
 PRIVILEGED_KEYS = ("joint_pos", "joint_vel", "object_state")
 
