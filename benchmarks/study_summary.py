@@ -44,7 +44,9 @@ def arm_settings(arm: str) -> dict:
         if on
     ]
     lc = cfg.learnability
+    hold = f"scripted left hold in stage 2 (+ {lc.left_hold_residual:g} residual)"
     priors = (
+        (lc.left_hold, hold if lc.left_hold_residual > 0 else "scripted left hold in stage 2"),
         (lc.left_only, "left hand only, scripted right"),
         (lc.gait_parameters, "gait's press and amplitude"),
         (lc.residual_scale > 0, "residual on gait"),

@@ -117,6 +117,7 @@ learnability:
   gait_parameters: false       # true: the action is the gait's press and amplitude (study/gait_parameters.py)
   left_only: false             # true: the policy is the left hand's, the right plays the scripted twist (study/left_policy.py)
   left_hold: false             # true: in stage 2 the left hand plays the wrap's scripted hold (study/left_hold.py)
+  left_hold_stage1: false      # under left_hold: in stage 1 too (the stage-1 policy learns beside the hold)
   left_hold_residual: 0.0      # under left_hold: this times the policy's left action is added to the hold
   stage1_arm: ""               # stage 2 from this arm's stage-1 checkpoint; "": the arm's own
   gait_press_range: [0.22, 0.38]      # the MuJoCo gait's 0.3 at the midpoint; 0.15 turns no cap, 0.5 turns them backwards

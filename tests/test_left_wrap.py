@@ -96,7 +96,7 @@ def test_left_hold_scripts_the_left_hand_in_stage_2_and_adds_the_scaled_residual
     """``learnability.left_hold``: in stage 2 the right hand's 20 components are the policy's, the left's 26
     the hold whatever the policy's left part (residual 0), which keeps a free bottle upright with at least
     two left links on it; with ``left_hold_residual`` 0.1 the left part is that hold + 0.1 x the policy's,
-    clipped to [-1, 1]. Stage 1 takes the policy's action as it is."""
+    clipped to [-1, 1]. Stage 1 takes the policy's action as it is, unless ``left_hold_stage1``."""
     from vtao_lib.study.learners import learner_env
 
     def applied_actions(cfg, stage, actions):
@@ -126,6 +126,9 @@ def test_left_hold_scripts_the_left_hand_in_stage_2_and_adds_the_scaled_residual
     stage1 = learner_env(cfg, 1, bottles=[7], episode_length=2)
     assert isinstance(stage1, BimanualBottleCapEnv)  # nothing between the policy and the env
     stage1.close()
+    both = load_config("config/study/pinch_wrap_holdboth_guard_asym_explained_ppo_mujoco.yaml")
+    applied, _ = applied_actions(both, 1, actions[:2])  # left_hold_stage1: the hold in stage 1 too
+    np.testing.assert_array_equal(applied[:, 20:], np.tile(hold, (2, 1)))
 
     residual = load_config("config/study/pinch_wrap_holdres_guard_asym_explained_ppo_mujoco.yaml")
     ramp = np.tile(np.linspace(-1, 1, 46), (2, 1))

@@ -212,6 +212,7 @@ class LearnabilityConfig:
     gait_parameters: bool = _f(doc="the policy's action is the gait's press and amplitude (2 numbers)")
     left_only: bool = _f(doc="the policy acts on the left hand only; the right plays the scripted twist")
     left_hold: bool = _f(doc="stage 2: the left hand plays the wrap's scripted hold (+ left_hold_residual)")
+    left_hold_stage1: bool = _f(doc="under left_hold, the left hand plays the hold in stage 1 too")
     left_hold_residual: float = _f(
         lo=0.0, hi=1.0, doc="under left_hold, this times the policy's left action is added to the hold"
     )

@@ -42,12 +42,13 @@ def arm_design(cfg: Config, stage: int) -> learners.EnvDesign:
     """The arm's action design around one env: the gait under a residual policy when
     ``learnability.residual_scale`` > 0 (``study/residual.py``), or the gait's settings as the action with
     ``learnability.gait_parameters`` (``study/gait_parameters.py``), or the left hand's part alone with
-    ``learnability.left_only`` (``study/left_policy.py``); in stage 2 the left hand plays the wrap's
-    scripted hold with ``learnability.left_hold`` (``study/left_hold.py``)."""
+    ``learnability.left_only`` (``study/left_policy.py``); in stage 2 (and in stage 1 with
+    ``left_hold_stage1``) the left hand plays the wrap's scripted hold with ``learnability.left_hold``
+    (``study/left_hold.py``)."""
     lc = cfg.learnability
 
     def design(env: gym.Env) -> gym.Env:
-        if lc.left_hold and stage == 2:
+        if lc.left_hold and (stage == 2 or lc.left_hold_stage1):
             env = LeftHold(env, cfg.env, lc.left_hold_residual)
         if lc.left_only:
             return LeftHandPolicy(env, cfg.env)

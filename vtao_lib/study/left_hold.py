@@ -5,8 +5,9 @@ Stage 2 of the end-to-end wrap arm lost its stage-1 twist because PPO's left han
 grip. Here the left hand's 26 action components (20 joints, 6 base) are the scripted hold of the episode's
 bottle (``sim/left_wrap.hold_actions``, solved once per bottle) plus ``residual`` times the policy's left
 part, clipped to the action box; the right hand's 20 stay the policy's. The action space keeps its 46
-components, so the stage-1 weights load unchanged. A documented deviation of the learnability study: the
-paper learns both hands in stage 2.
+components, so the stage-1 weights load unchanged. With ``learnability.left_hold_stage1`` stage 1 plays the
+hold too, so the stage-1 policy learns its twist beside the hand that will hold the free bottle. A
+documented deviation of the learnability study: the paper learns both hands.
 """
 
 from __future__ import annotations
