@@ -4,7 +4,8 @@ Reads ``<runs>/<arm>/<seed>/{evals.csv,summary.json}`` (written by ``benchmarks/
 ``learnability_study.csv`` (one row per arm and seed), ``learnability_study.md`` (the table and the ladder,
 means over seeds; then the stage-2 runs', also in ``learnability_study_stage2.csv``) and
 ``learnability_study.png`` (honest evaluation success against env steps and against
-training minutes, cap angle and explained share against env steps; mean over seeds, band from min to max).
+training minutes, cap angle and explained share against env steps; mean over seeds, band from min to max),
+and ``learnability_study_stage2.png``, the same of the stage-2 runs.
 
     python benchmarks/study_summary.py --runs results/benchmarks/learnability --out results/benchmarks
 """
@@ -101,13 +102,14 @@ def collect(runs: Path, pattern: str = "*/*/summary.json") -> tuple[pd.DataFrame
     return pd.DataFrame(rows), pd.concat(evals, ignore_index=True)
 
 
-def markdown(table: pd.DataFrame) -> str:
-    """The table of arms (means over seeds) and what each reached."""
+def markdown(table: pd.DataFrame, rung: str = "60%") -> str:
+    """The table of arms (means over seeds) and what each reached: the first honest success and ``rung``
+    (the stage's target: 60 % in stage 1, 30 % in stage 2)."""
     lines = [
         "| arm | backend | learner | inputs | training signal | critic | prior | pre-grasps (right / left) "
         "| seeds | env steps | train min | steps/s | honest (final / best) | raw | cap angle (rad) "
         "| explained | pen. (mm) | force (N) | left links on body | first honest success "
-        "| 60 % reached (seeds) |",
+        f"| {rung.replace('%', ' %')} reached (seeds) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for arm, group in table.groupby("arm", sort=False):
@@ -118,12 +120,12 @@ def markdown(table: pd.DataFrame) -> str:
             if len(hit)
             else "none"
         )
-        sixty = group["steps_to_60%"].dropna()
-        rung60 = (
-            f"{int(sixty.min()):,}-{int(sixty.max()):,} steps, "
-            f"{group['minutes_to_60%'].dropna().min():.0f}-{group['minutes_to_60%'].dropna().max():.0f} min "
-            f"({len(sixty)} of {len(group)})"
-            if len(sixty)
+        reached = group[f"steps_to_{rung}"].dropna()
+        minutes = group[f"minutes_to_{rung}"].dropna()
+        target = (
+            f"{int(reached.min()):,}-{int(reached.max()):,} steps, "
+            f"{minutes.min():.0f}-{minutes.max():.0f} min ({len(reached)} of {len(group)})"
+            if len(reached)
             else f"none (0 of {len(group)})"
         )
         speed = group["steps_per_s"].dropna()
@@ -137,7 +139,7 @@ def markdown(table: pd.DataFrame) -> str:
             f"| {group.final_success.mean():.0%} | {group.cap_angle.mean():.2f} "
             f"| {group.explained_fraction.mean():.2f} "
             f"| {group.max_penetration_mm.mean():.1f} | {group.max_contact_force.mean():.1f} "
-            f"| {group.left_links_on_body.mean():.1f} | {ladder} | {rung60} |"
+            f"| {group.left_links_on_body.mean():.1f} | {ladder} | {target} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -154,8 +156,15 @@ def seed_curves(group: pd.DataFrame, x: str, y: str, points: int = 40) -> tuple[
     return xs, np.stack([np.interp(xs, rows[x], rows[y]) for rows in seeds])
 
 
-def plot(evals: pd.DataFrame, path: Path, gait: dict | None = None) -> Path:
-    """The curves; ``gait`` (``benchmarks/gait_protocol.py``'s JSON) adds the scripted gait's line."""
+STAGE_TARGETS = {1: 0.6, 2: 0.3}  # the study's honest-success targets per stage (issue 12)
+
+
+def plot(
+    evals: pd.DataFrame, path: Path, gait: dict | None = None, stage: int = 1, gait_label: str = ""
+) -> Path:
+    """The curves of one stage; ``gait`` (``benchmarks/gait_protocol.py``'s JSON) adds a scripted
+    motion's line (``gait_label``)."""
+    target = STAGE_TARGETS[stage]
     fig = new_figure(FIGURE_PX)
     axes = fig.subplots(2, 2).ravel()
     panels = (
@@ -174,21 +183,23 @@ def plot(evals: pd.DataFrame, path: Path, gait: dict | None = None) -> Path:
         ax.set_xlabel("env steps" if x == "timesteps" else "training minutes")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[0].axhline(0.6, color="k", ls="--", lw=0.8)
-    axes[1].axhline(0.6, color="k", ls="--", lw=0.8)
+    axes[0].axhline(target, color="k", ls="--", lw=0.8)
+    axes[1].axhline(target, color="k", ls="--", lw=0.8)
     axes[2].axhline(4.0, color="k", ls=":", lw=0.8)
     axes[3].axhline(0.8, color="k", ls=":", lw=0.8)
     axes[3].set_ylim(-0.2, 1.5)  # the share of a small net rotation can leave [0, 1]
     if gait is not None:
         for ax, key in ((axes[0], "honest_success"), (axes[1], "honest_success"), (axes[2], "cap_angle")):
-            ax.axhline(gait[key], color="tab:gray", ls="-.", lw=1.0, label="scripted gait alone")
+            ax.axhline(gait[key], color="tab:gray", ls="-.", lw=1.0, label=gait_label)
     for ax in axes[[0, 2, 3]]:
         ax.xaxis.set_major_formatter(lambda value, _: f"{value / 1000:.0f}k")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7, frameon=False)
     fig.subplots_adjust(bottom=0.24, top=0.92, hspace=0.3)
+    bottle = "bottle fixed" if stage == 1 else "bottle free"
     fig.suptitle(
-        "Learnability study, stage 1: deterministic evaluation on the 10 seen bottles (dashed: 60 % target)"
+        f"Learnability study, stage {stage} ({bottle}): deterministic evaluation on the 10 seen bottles "
+        f"(dashed: {target:.0%} target)"
     )
     return save_png(fig, path)
 
@@ -205,13 +216,20 @@ def main() -> None:
     write_text(out / "learnability_study.csv", table.to_csv(index=False))
     text = markdown(table)
     if any(Path(args.runs).glob("*/*/stage2/summary.json")):
-        stage2, _ = collect(Path(args.runs), "*/*/stage2/summary.json")
+        stage2, evals2 = collect(Path(args.runs), "*/*/stage2/summary.json")
         write_text(out / "learnability_study_stage2.csv", stage2.to_csv(index=False))
-        text += "\nStage 2 (bottle free), from each run's final stage-1 weights:\n\n" + markdown(stage2)
+        text += (
+            "\nStage 2 (bottle free), from the final stage-1 weights of each run (or of its arm's "
+            "`learnability.stage1_arm`):\n\n" + markdown(stage2, "30%")
+        )
+        held = out / "gait_protocol_pinch_wrap_mujoco_stage2.json"
+        scripted = json.loads(held.read_text()) if held.exists() else None
+        label = "scripted pinch twist + wrap hold"
+        plot(evals2, out / "learnability_study_stage2.png", scripted, stage=2, gait_label=label)
     write_text(out / "learnability_study.md", text)
     gait_path = out / "gait_protocol_mujoco.json"
     gait = json.loads(gait_path.read_text()) if gait_path.exists() else None
-    plot(evals, out / "learnability_study.png", gait)
+    plot(evals, out / "learnability_study.png", gait, gait_label="scripted fingertip gait alone")
     print(text)
 
 
