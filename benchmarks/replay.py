@@ -8,7 +8,8 @@ profile's value) or a model zip beside those files. A run of one of the paper's 
 replays through its frozen encoder, named by ``--encoder`` when the method has one. Episodes are
 deterministic, on the seen bottles in turn at the study's evaluation seeds; one line each: bottle, steps,
 cap angle, explained share, penetration, control-step force, success and honest success. ``--strip``
-renders the first episode as a row of head-camera frames.
+renders the first episode as a row of head-camera frames. Episodes run in the stage the run was trained in
+(``--stage`` to choose).
 """
 
 from __future__ import annotations
@@ -59,6 +60,12 @@ def load_policy(path: Path, config: str | None, encoder: Path | None = None):
     return load_learner(model_path, cfg.learnability), norm, cfg, inputs
 
 
+def recorded_stage(path: Path) -> int:
+    """The stage a study run folder (or the model zip in one) was trained in: its state.json's, else 1."""
+    state = (path if path.is_dir() else path.parent) / "state.json"
+    return json.loads(state.read_text())["identity"].get("stage", 1) if state.is_file() else 1
+
+
 def replay(
     model, norm, cfg: Config, stage: int, episodes: int, inputs: LearnerInputs = PRIVILEGED
 ) -> list[dict]:
@@ -85,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("policy", type=Path, help="run folder of benchmarks/study.py, or its model.zip")
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--stage", type=int, choices=(1, 2), default=1)
+    parser.add_argument(
+        "--stage", type=int, choices=(1, 2), default=None, help="default: the run's (state.json), else 1"
+    )
     parser.add_argument("--config", default=None, help="the run's profile (default: from state.json)")
     parser.add_argument("--strip", type=Path, default=None, help="PNG of the first episode's frames")
     parser.add_argument("--encoder", type=Path, default=None, help="a method's frozen encoder (encoder.pt)")
@@ -93,13 +102,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.episodes < 1:
         parser.error(f"--episodes: expected a positive number, got {args.episodes}")
     model, norm, cfg, inputs = load_policy(args.policy, args.config, args.encoder)
-    summaries = replay(model, norm, cfg, args.stage, args.episodes, inputs)
+    stage = args.stage or recorded_stage(args.policy)
+    summaries = replay(model, norm, cfg, stage, args.episodes, inputs)
     for s in summaries:
         print(episode_line(s))
     honest, raw = (np.mean([s[key] for s in summaries]) for key in ("honest_success", "success"))
     print(f"{len(summaries)} episodes: {honest:.0%} honest, {raw:.0%} raw")
     if args.strip is not None:
-        frames = rollout_frames(model, norm, cfg, args.stage, 8, EVAL_SEED, inputs)
+        frames = rollout_frames(model, norm, cfg, stage, 8, EVAL_SEED, inputs)
         print(f"frames: {rollout_strip(frames, args.strip)}")
     return 0
 

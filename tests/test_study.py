@@ -231,6 +231,11 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
         assert own["identity"]["stage1_sha256"] == state2["identity"]["stage1_sha256"]
         assert (tmp_path / "runs" / "borrower" / "0" / "stage2" / "evals.csv").exists()
         assert not (tmp_path / "ckpt" / "borrower" / "0" / "model.zip").exists()
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        import replay  # replays a run in the stage it was trained in
+
+        assert replay.recorded_stage(tmp_path / "ckpt" / "borrower" / "0" / "stage2") == 2
+        assert replay.recorded_stage(tmp_path / "ckpt" / config.stem / "0" / "model.zip") == 1
     # The same arm with another setting refuses to overwrite the record of the first.
     config.write_text(config.read_text().replace("eval_every: 64", "eval_every: 96"))
     before = (run_dir / "evals.csv").read_bytes()
