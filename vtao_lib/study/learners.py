@@ -1,9 +1,10 @@
-"""A learner on the privileged state (joint_pos, joint_vel, object_state): does the task learn at all?
+"""The learnability study's learners: each arm's action design around the task, its envs (built by the
+shared factory, ``rl/learners.py``), and the study's evaluation protocol.
 
-This is the learnability check of the simulated task (benchmarks/learnability.py), not one of the paper's
-methods: the paper's policies never see the object state (except the Base+Obj baseline). Every function
-takes ``inputs`` (``rl/learner_inputs.py``) to train and evaluate one of the paper's methods on an arm's
-design instead.
+The learner sees the privileged state (joint_pos, joint_vel, object_state): does the task learn at all?
+That is the learnability check of the simulated task, not one of the paper's methods (their policies never
+see the object state, except the Base+Obj baseline). Every function takes ``inputs``
+(``rl/learner_inputs.py``) to train and evaluate one of the paper's methods on an arm's design instead.
 """
 
 from __future__ import annotations
