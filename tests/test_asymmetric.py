@@ -165,3 +165,39 @@ def test_a_methods_extractor_serves_both_networks_with_the_keys_it_does_not_read
         th.testing.assert_close(a, b)
         assert not th.allclose(model.policy.predict_values(obs), model.policy.predict_values(other))
     model.learn(16)
+
+
+def test_without_a_design_key_the_actor_has_the_methods_extractor_alone():
+    """Base+Obj on an arm without a gait (no ``gait_phase``): the actor's features are the method's
+    extractor's own, phi(P) [8] + object_state [9]; the critic's that then cap_state [4]."""
+    from vtao_lib.rl.policies import ProprioExtractor
+
+    space = spaces.Dict(
+        {
+            "joint_pos": spaces.Box(-1, 1, (48,), np.float32),
+            "joint_vel": spaces.Box(-1, 1, (48,), np.float32),
+            "object_state": spaces.Box(-1, 1, (9,), np.float32),
+            "cap_state": spaces.Box(-1, 1, (4,), np.float32),
+        }
+    )
+    import gymnasium as gym
+
+    class Env(gym.Env):
+        observation_space, action_space = space, spaces.Box(-1, 1, (2,), np.float32)
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            return self.observation_space.sample(), {}
+
+        def step(self, action):
+            return self.observation_space.sample(), 0.0, False, False, {}
+
+    kwargs = {"features_extractor_class": ProprioExtractor, "features_extractor_kwargs": {"proprio_dim": 8}}
+    model = PPO(
+        AsymmetricActorCriticPolicy, DummyVecEnv([Env]), n_steps=8, batch_size=8, policy_kwargs=kwargs
+    )
+    actor, critic = model.policy.pi_features_extractor, model.policy.vf_features_extractor
+    assert type(actor) is ProprioExtractor and actor.features_dim == 8 + 9
+    assert set(actor._observation_space.spaces) == {"joint_pos", "joint_vel", "object_state"}
+    assert critic.extra.keys == ("cap_state",) and critic.features_dim == 8 + 9 + 4
+    model.learn(16)

@@ -61,13 +61,16 @@ def _keys(observation_space: spaces.Dict, actor: bool) -> tuple[str, ...]:
 def asymmetric_extractor(policy, actor: bool) -> BaseFeaturesExtractor:
     """The actor's (``actor``) or a critic's features extractor of ``policy``: the flattened privileged
     state, or the policy's method extractor (its ``features_extractor_class``) followed by the keys it does
-    not read: the gait's phase (``DESIGN_KEYS``) for both, the critic-only keys for the critic."""
+    not read: the gait's phase (``DESIGN_KEYS``) for both, the critic-only keys for the critic (an actor
+    with neither gets the method's extractor alone)."""
     space, method = policy.observation_space, policy.features_extractor_class
     keys = _keys(space, actor)
     if method is CombinedExtractor:  # SB3's default: no method extractor was asked for
         return SubsetExtractor(space, keys)
     appended = tuple(k for k in keys if k in DESIGN_KEYS or k in CRITIC_ONLY_KEYS)
     seen = spaces.Dict({k: space[k] for k in keys})
+    if not appended:  # an actor with no design key: the method's extractor alone
+        return method(seen, **policy.features_extractor_kwargs)
     return MethodAndAppended(seen, method, policy.features_extractor_kwargs, appended)
 
 
