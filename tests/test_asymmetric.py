@@ -19,11 +19,12 @@ class _DictEnv:
     action_space = spaces.Box(-1, 1, (2,), np.float32)
 
 
-def _gym_env():
+def _random_env_class(space: spaces.Dict):
+    """A gymnasium env class observing random samples of ``space``, with a [2] action."""
     import gymnasium as gym
 
     class Env(gym.Env):
-        observation_space, action_space = _DictEnv.observation_space, _DictEnv.action_space
+        observation_space, action_space = space, spaces.Box(-1, 1, (2,), np.float32)
 
         def reset(self, *, seed=None, options=None):
             super().reset(seed=seed)
@@ -32,7 +33,11 @@ def _gym_env():
         def step(self, action):
             return self.observation_space.sample(), 0.0, False, False, {}
 
-    return Env()
+    return Env
+
+
+def _gym_env():
+    return _random_env_class(_DictEnv.observation_space)()
 
 
 def _obs(cap: float) -> dict[str, th.Tensor]:
@@ -116,8 +121,6 @@ def test_a_methods_extractor_serves_both_networks_with_the_keys_it_does_not_read
     """With Base+Obj's extractor (phi(P) [p] + object_state [9]): the actor's features are that extractor's
     then the gait phase [3]; the critic's the same then cap_state [4] after the phase; cap_state never
     moves the action."""
-    import gymnasium as gym
-
     from vtao_lib.rl.policies import ProprioExtractor
 
     space = spaces.Dict(
@@ -130,19 +133,10 @@ def test_a_methods_extractor_serves_both_networks_with_the_keys_it_does_not_read
         }
     )
 
-    class Env(gym.Env):
-        observation_space, action_space = space, spaces.Box(-1, 1, (2,), np.float32)
-
-        def reset(self, *, seed=None, options=None):
-            super().reset(seed=seed)
-            return self.observation_space.sample(), {}
-
-        def step(self, action):
-            return self.observation_space.sample(), 0.0, False, False, {}
-
     kwargs = {"features_extractor_class": ProprioExtractor, "features_extractor_kwargs": {"proprio_dim": 8}}
+    env = _random_env_class(space)
     model = PPO(
-        AsymmetricActorCriticPolicy, DummyVecEnv([Env]), n_steps=8, batch_size=8, policy_kwargs=kwargs
+        AsymmetricActorCriticPolicy, DummyVecEnv([env]), n_steps=8, batch_size=8, policy_kwargs=kwargs
     )
     actor, critic = model.policy.pi_features_extractor, model.policy.vf_features_extractor
     for extractor, appended in ((actor, ("gait_phase",)), (critic, ("cap_state", "gait_phase"))):
@@ -180,21 +174,10 @@ def test_without_a_design_key_the_actor_has_the_methods_extractor_alone():
             "cap_state": spaces.Box(-1, 1, (4,), np.float32),
         }
     )
-    import gymnasium as gym
-
-    class Env(gym.Env):
-        observation_space, action_space = space, spaces.Box(-1, 1, (2,), np.float32)
-
-        def reset(self, *, seed=None, options=None):
-            super().reset(seed=seed)
-            return self.observation_space.sample(), {}
-
-        def step(self, action):
-            return self.observation_space.sample(), 0.0, False, False, {}
-
+    env = _random_env_class(space)
     kwargs = {"features_extractor_class": ProprioExtractor, "features_extractor_kwargs": {"proprio_dim": 8}}
     model = PPO(
-        AsymmetricActorCriticPolicy, DummyVecEnv([Env]), n_steps=8, batch_size=8, policy_kwargs=kwargs
+        AsymmetricActorCriticPolicy, DummyVecEnv([env]), n_steps=8, batch_size=8, policy_kwargs=kwargs
     )
     actor, critic = model.policy.pi_features_extractor, model.policy.vf_features_extractor
     assert type(actor) is ProprioExtractor and actor.features_dim == 8 + 9

@@ -17,8 +17,7 @@ import numpy as np
 
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.left_wrap import hold_actions
-
-LEFT_ACTIONS = slice(20, 46)  # the left hand's 20 joints, then its 6 base components
+from vtao_lib.study.left_policy import LEFT_ACTIONS
 
 
 class LeftHold(gym.Wrapper):
