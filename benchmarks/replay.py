@@ -3,11 +3,12 @@
     python benchmarks/replay.py artifacts/study/honest_sac_mujoco/0 --episodes 20
 
 ``policy`` is a run folder of ``benchmarks/study.py`` (``model.zip``, ``vecnormalize.pkl`` and
-``state.json``, whose configuration is the run's; settings added since it was written take the default
-profile's value) or a model zip beside those files. A run of one of the paper's methods (``--variant``)
-replays through its frozen encoder, named by ``--encoder`` when the method has one. Episodes are
-deterministic, on the seen bottles in turn at the study's evaluation seeds; one line each: bottle, steps,
-cap angle, explained share, penetration, control-step force, success and honest success. ``--strip``
+``state.json``, whose configuration is the run's; settings added since it was written take the value of
+the study's base profile, ``config/study/baseline.yaml``) or a model zip beside those files. A run of one
+of the paper's methods (``--variant``) replays through its frozen encoder, named by ``--encoder`` when
+the method has one. Episodes are deterministic, on the seen bottles in turn at the study's evaluation
+seeds; one line each: bottle, steps, cap angle, explained share, penetration, control-step force, success
+and honest success. ``--strip``
 renders the first episode as a row of head-camera frames. Episodes run in the stage the run was trained in
 (``--stage`` to choose).
 """
@@ -26,6 +27,7 @@ from vtao_lib.config import Config, config_from_dict, load_config, merge_profile
 from vtao_lib.figures.rl import rollout_strip
 from vtao_lib.rl.learner_inputs import LearnerInputs, learner_inputs
 from vtao_lib.rl.learners import load_learner
+from vtao_lib.study import BASE_PROFILE
 from vtao_lib.study.learners import (
     EVAL_SEED,
     PRIVILEGED,
@@ -48,7 +50,7 @@ def load_policy(path: Path, config: str | None, encoder: Path | None = None):
     if config is not None:
         cfg = load_config(config)
     elif identity:
-        cfg = config_from_dict(merge_profiles(to_dict(load_config()), identity["config"]))
+        cfg = config_from_dict(merge_profiles(to_dict(load_config(BASE_PROFILE)), identity["config"]))
     else:
         raise SystemExit(f"replay: no state.json in {folder}; name the run's profile with --config")
     try:

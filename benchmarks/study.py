@@ -56,6 +56,7 @@ from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
 from vtao_lib.rl.learner_inputs import learner_inputs
 from vtao_lib.rl.learners import load_learner, make_learner, make_normaliser
 from vtao_lib.run_identity import without_added_defaults
+from vtao_lib.study import BASE_PROFILE
 from vtao_lib.study.critic_warmup import CriticWarmup
 from vtao_lib.study.demonstrations import clone_into_ppo, record_gait
 from vtao_lib.study.learners import (
@@ -224,9 +225,10 @@ class ArmRun:
 
     def _comparable(self, stored: dict) -> dict:
         """This run's identity as a checkpoint's ``stored`` one can equal it: settings added since that
-        checkpoint was written are left out where they hold the default profile's value."""
+        checkpoint was written are left out where they hold the study's base profile's value (every arm
+        inherits ``config/study/baseline.yaml``)."""
         current = json.loads(json.dumps(self.identity(), default=float))
-        defaults = json.loads(json.dumps({"config": to_dict(load_config())}, default=float))
+        defaults = json.loads(json.dumps({"config": to_dict(load_config(BASE_PROFILE))}, default=float))
         return without_added_defaults(stored, current, defaults)
 
     def build(self):

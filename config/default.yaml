@@ -6,7 +6,7 @@ seed: 0
 device: auto
 
 env:
-  backend: pybullet             # or mujoco (README "Physics backends")
+  backend: mujoco              # or pybullet; every honest twist learned in the study was MuJoCo's (README "Learnability study")
   episode_length: 100          # control steps (6.7 s at 15 Hz)
   image_size: 96               # px; the paper uses 224 (paper.yaml)
   tactile_threshold: 0.05      # N; a sensor reads 1 above it (sim analogue of the glove's 0.4 V)
@@ -14,8 +14,8 @@ env:
   init_base_noise: 0.01        # m
   fall_tilt: 0.8               # rad; stage 2 ends when the bottle tips further
   fall_distance: 0.15          # m; stage 2 ends when the bottle is pushed further
-  right_pregrasp: fingertips   # or pinch: the thumb opposed to two fingers (README "The pinch twist")
-  left_pregrasp: palm          # or wrap: the hand round the body (README "The left wrap")
+  right_pregrasp: pinch        # or fingertips; the thumb opposed to two fingers (README "The pinch twist")
+  left_pregrasp: wrap          # or palm; the hand round the body (README "The left wrap")
   physics:
     physics_hz: 480            # see README "Physics settings": 240 Hz lets fast fingers spin the cap
     control_hz: 15             # 32 substeps; at 30 Hz PPO found no twist in 113k steps (README)
@@ -69,7 +69,7 @@ env:
     beta3: 1.0
     angle_cap: 4.0
     cap_speed_bound: 3.0       # rad/s; tighter than VTDexManip's 10 (README "Reward")
-    left_target_offset_y: -0.06
+    left_target_offset_y: 0.0  # the paper's -0.06 (paper.yaml) is 6 cm from a palm 6 cm off the body; the wrap is on it
   honesty:
     success_angle: 4.0
     min_explained_fraction: 0.8
@@ -77,12 +77,12 @@ env:
     max_contact_force: 20.0
     slip_tolerance: 1.0
     max_hand_joint_speed: 8.0  # rad/s: twice the motors' speed limit
-  training_signal:             # honesty-aware training, off by default (README "Learnability study")
+  training_signal:             # honesty-aware training, read only with rl.training_signal (README "Learnability study")
     terminate_on_break: false
-    pay_explained_only: false
+    pay_explained_only: true   # angle and speed terms paid on the explained rotation only
     break_unexplained_share: 0.5
     break_min_rotation: 0.01   # rad per control step (0.15 rad/s at 15 Hz)
-    guard_weight: 0.0          # penalty just inside the honesty limits (honesty.guard_penalty); 0: off
+    guard_weight: 1.0          # penalty just inside the honesty limits (honesty.guard_penalty); 0: off
     guard_margin: 0.75         # starts at 15 N and 3.75 mm
 
 bottles:
@@ -116,7 +116,7 @@ learnability:
   gait_period_s: 0.0           # the learners' gait cycle; 0: the backend's (sim/scripted.GAITS)
   gait_parameters: false       # true: the action is the gait's press and amplitude (study/gait_parameters.py)
   left_only: false             # true: the policy is the left hand's, the right plays the scripted twist (study/left_policy.py)
-  left_hold: false             # true: in stage 2 the left hand plays the wrap's scripted hold (study/left_hold.py)
+  left_hold: false             # true: in stage 2 the left hand plays the wrap's scripted hold (rl/left_hold.py)
   left_hold_stage1: false      # under left_hold: in stage 1 too (the stage-1 policy learns beside the hold)
   left_hold_residual: 0.0      # under left_hold: this times the policy's left action is added to the hold
   stage1_arm: ""               # stage 2 from this arm's stage-1 checkpoint; "": the arm's own
@@ -210,6 +210,11 @@ rl:                            # sized to the workflow's 2-hour budget (README "
   success_window: 10           # training success: the last 10 episodes across all envs (paper)
   checkpoint_every: 10
   threads: 1
+  # The learnability study's winning design (README "The curriculum's design"); paper.yaml: all false
+  normalise: true              # VecNormalize: observations (images excepted) and rewards
+  asymmetric_critic: true      # the value function also sees cap_state
+  training_signal: true        # env.training_signal while training (never in evaluation)
+  left_hold: true              # stage 2: the left hand plays the wrap's scripted hold (a deviation)
 
 evaluation:                    # the paper: 10 manipulations per bottle of the stage-2 policy
   episodes_per_bottle: 2       # x 15 bottles

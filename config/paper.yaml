@@ -1,9 +1,11 @@
 # The paper's scale. Every number the paper gives is stated here with its value (section in brackets);
-# what the paper leaves open (PyBullet physics, which replaces Isaac Gym) is inherited from default.yaml.
+# what the paper leaves open (the simulator, MuJoCo, which replaces Isaac Gym) is inherited from default.yaml.
+# The RL is the paper's plain PPO: none of the learnability study's design (rl.normalise ... left_hold).
 inherit: default.yaml
 name: paper
 env:
   image_size: 224              # RGB 224x224x3 [Method A, VTAO dataset]
+  left_pregrasp: palm          # the pre-grasp 6 cm off the body that p_t's offset starts from
   reward:                      # [Method C, stage-specific rewards]
     alpha1: -5.0
     alpha2: 0.05
@@ -72,6 +74,10 @@ rl:                            # [Experiments A, implementation details]
   proprio_dim: 128             # M2VTP: proprio linear to 128
   checkpoint_every: 100
   threads: 0
+  normalise: false             # the paper's PPO: raw observations and rewards, one critic,
+  asymmetric_critic: false     # the paper's rewards, both hands learned in stage 2
+  training_signal: false
+  left_hold: false
 evaluation:                    # [Experiments A, metrics]
   episodes_per_bottle: 10      # 10 manipulations per bottle
   robustness_episodes_per_bottle: 10

@@ -18,6 +18,7 @@ import vtao_lib
 from vtao_lib.config import load_config
 from vtao_lib.sim.camera import EYE
 from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.study import BASE_PROFILE
 
 STATE_KEYS = ("tactile", "joint_pos", "joint_vel", "object_state")
 IMAGE = 32
@@ -26,11 +27,15 @@ IMAGE = 32
 FF_DISTAL, MF_DISTAL = 10, 13
 # Right-hand action components, in ACTUATED_JOINT_NAMES order (WRJ1, WRJ0, FFJ3, FFJ2, FFJ1, MFJ3, ...).
 FF_FLEX, MF_FLEX = [3], [6]  # FFJ2, MFJ2 (MCP flexion) in the action
+# The task on PyBullet from the fingertip and palm pre-grasps (the default profile runs MuJoCo from the pinch
+# and the wrap): the study's base profile, whose env is the one these tests were written for.
+PYBULLET_TASK = BASE_PROFILE
 
 
 def _make(**kw) -> BimanualBottleCapEnv:
     kw.setdefault("obs_keys", STATE_KEYS)
     kw.setdefault("image_size", IMAGE)
+    kw.setdefault("config", load_config(PYBULLET_TASK))
     return BimanualBottleCapEnv(**kw)
 
 
@@ -50,7 +55,7 @@ def rgb_env():
 
 
 def _noise_free_config():
-    cfg = load_config()
+    cfg = load_config(PYBULLET_TASK)
     env = dataclasses.replace(cfg.env, init_joint_noise=0.0, init_base_noise=0.0)
     return dataclasses.replace(cfg, env=env)
 
@@ -143,7 +148,7 @@ def test_base_pose_key():
     try:
         obs, _ = env.reset(seed=0)
         assert obs["base_pose"].shape == (6,) and obs["base_pose"].dtype == np.float32
-        assert np.all(np.abs(obs["base_pose"][:3]) <= load_config().env.init_base_noise + 1e-6)
+        assert np.all(np.abs(obs["base_pose"][:3]) <= load_config(PYBULLET_TASK).env.init_base_noise + 1e-6)
     finally:
         env.close()
 
@@ -202,7 +207,7 @@ def test_an_episode_does_not_depend_on_the_previous_one(backend):
     the next episode drift up to 57 mrad within these 8 steps."""
     rng = np.random.default_rng(3)
     actions = rng.uniform(-1, 1, (8, 46))
-    cfg = load_config()
+    cfg = load_config(PYBULLET_TASK)
     cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, backend=backend))
     fresh, used = _make(bottles="all", config=cfg), _make(bottles="all", config=cfg)
     try:
@@ -415,7 +420,7 @@ def test_tactile_turns_on_when_pressed_and_off_when_lifted(state_env):
     obs, _ = env.reset(seed=0, options={"bottle": 0})
     scene, c = env.scene, env.scene.client
     assert not obs["tactile"][:20].any()  # the right hand starts clear of the cap
-    threshold = load_config().env.tactile_threshold
+    threshold = load_config(PYBULLET_TASK).env.tactile_threshold
     links = {
         FF_DISTAL: _link_index(scene.right.body, "rh_ffdistal", c),
         MF_DISTAL: _link_index(scene.right.body, "rh_mfdistal", c),
@@ -445,7 +450,7 @@ def test_tactile_turns_on_when_pressed_and_off_when_lifted(state_env):
 
 
 def test_tactile_threshold_is_the_configured_one():
-    cfg = load_config()
+    cfg = load_config(PYBULLET_TASK)
     numb = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, tactile_threshold=1e3))  # 1 kN
     env = _make(config=numb)
     try:
@@ -517,7 +522,7 @@ def test_bottle_selection_respected():
     env = _make(bottles="unseen", obs_keys=("joint_pos",))
     try:
         chosen = {env.reset(seed=s)[1]["bottle"] for s in range(12)}
-        assert chosen <= set(load_config().bottles.unseen) and len(chosen) > 1
+        assert chosen <= set(load_config(PYBULLET_TASK).bottles.unseen) and len(chosen) > 1
     finally:
         env.close()
 

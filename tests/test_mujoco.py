@@ -18,13 +18,18 @@ from vtao_lib.sim.camera import FAR, NEAR
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.mujoco.scene import MujocoScene
 from vtao_lib.sim.scripted import backend_gait
+from vtao_lib.study import BASE_PROFILE
 
 STATE_KEYS = ("tactile", "joint_pos", "joint_vel", "object_state")
 CAP_FRICTION = 0.05  # N·m, default.yaml env.physics.cap_joint_friction
 
+# The fingertip and palm pre-grasps these tests were written for (the default profile's are the pinch and
+# the wrap): the study's base profile's task.
+FINGERTIP_TASK = BASE_PROFILE
+
 
 def _config(backend: str = "mujoco", **env):
-    cfg = load_config()
+    cfg = load_config(FINGERTIP_TASK)
     return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, backend=backend, **env))
 
 
@@ -348,14 +353,14 @@ def test_tinyrenderer_draws_the_mujoco_state_as_pybullet_draws_its_own():
 
 
 def test_bad_backend_name_is_refused_with_its_key():
-    data = to_dict(load_config())
+    data = to_dict(load_config(FINGERTIP_TASK))
     data["env"]["backend"] = "bullet"
     with pytest.raises(ConfigError, match=r"'env\.backend'.*pybullet.*mujoco"):
         config_from_dict(data)
 
 
 def test_bottle_set_is_shared(mj_env):
-    cfg = load_config()
+    cfg = load_config(FINGERTIP_TASK)
     assert [b.name for b in mj_env.scene.bottles] == [
         b.name for b in make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
     ]

@@ -31,6 +31,8 @@ from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog
 from vtao_lib.rl.policies import policy_spec
 from vtao_lib.rl.rollout import rollout_frames
+from vtao_lib.rl.stage_checkpoint import load_normaliser
+from vtao_lib.rl.trained_policy import load_trained_policy
 from vtao_lib.sim.env import BimanualBottleCapEnv
 
 torch.set_num_threads(1)
@@ -40,8 +42,13 @@ PROPRIO_DIM = 24  # phi's width in these tests (default 64), distinct from D
 QUIET = dict(log=lambda _: None)
 
 
+PAPER_DESIGN = dict(normalise=False, asymmetric_critic=False, training_signal=False, left_hold=False)
+CAP_STATE_DIM = 9  # the asymmetric critic's extra input
+
+
 def tiny_config(**rl):
-    """The smoke profile at 32 px with 10-step episodes, 1 env and 16 steps per iteration on the CPU."""
+    """The smoke profile (the default design) at 32 px with 10-step episodes, 1 env and 16 steps per
+    iteration on the CPU; ``rl`` overrides (``**PAPER_DESIGN``: the paper's plain PPO)."""
     cfg = load_config("config/smoke.yaml")
     processing = dataclasses.replace(cfg.dataset.processing, image_size=SIZE)
     rl = {"n_envs": 1, "n_steps": 16, "batch_size": 16, "n_epochs": 1, "proprio_dim": PROPRIO_DIM, **rl}
@@ -174,16 +181,22 @@ def test_policy_spec_of_every_method():
         ("VTA-Scr", 3 * 64 + PROPRIO_DIM),  # CNN [64] + tactile MLP [64] + joint MLP [64] + phi(P)
     ],
 )
-def test_each_method_builds_its_policy_with_the_right_input_size(variant, features, encoder_path, tmp_path):
-    cfg = tiny_config()
+@pytest.mark.parametrize("design", ["default", "paper"])
+def test_each_method_builds_its_policy_with_the_right_input_size(
+    variant, features, design, encoder_path, tmp_path
+):
+    """The actor reads the method's features; the default design's critic also reads cap_state [9]."""
+    cfg = tiny_config(**(PAPER_DESIGN if design == "paper" else {}))
     encoder = policies.open_encoder(variant, encoder_path if variant == "VTAO" else None, cfg, "cpu")
     venv = curriculum.make_policy_env(cfg, variant, 1, encoder, "cpu")
     model = curriculum.new_ppo(cfg, variant, venv, 0, "cpu", tmp_path)
     policy = model.policy
+    critic = features + (CAP_STATE_DIM if design == "default" else 0)
     assert policy.features_extractor.features_dim == features
     assert policy.features_extractor.phi.in_features == 96
     assert policy.mlp_extractor.policy_net[0].in_features == features
-    assert policy.mlp_extractor.value_net[0].in_features == features
+    assert policy.mlp_extractor.value_net[0].in_features == critic
+    assert ("cap_state" in policy.observation_space.spaces) == (design == "default")
     if variant == "VTA-Scr":
         assert policy.observation_space["rgb"].shape == (3, SIZE, SIZE)  # channels first into the CNN
     action, _ = model.predict(venv.reset(), deterministic=True)
@@ -191,11 +204,94 @@ def test_each_method_builds_its_policy_with_the_right_input_size(variant, featur
     venv.close()
 
 
+def test_the_paper_profile_runs_plain_ppo_and_the_default_the_studys_design():
+    """config/paper.yaml: one critic, raw observations and rewards, the paper's signal, both hands
+    learned; the default profile: the learnability study's winner (normaliser, asymmetric critic,
+    honesty-aware training signal, the left hand's hold in stage 2) on MuJoCo with the pinch and wrap."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    paper, default = load_config("config/paper.yaml"), load_config()
+    assert not any(getattr(paper.rl, key) for key in PAPER_DESIGN)
+    assert all(getattr(default.rl, key) for key in PAPER_DESIGN)
+    assert (default.env.backend, default.env.right_pregrasp, default.env.left_pregrasp) == (
+        "mujoco", "pinch", "wrap",
+    )  # fmt: skip
+    cfg = tiny_config(**PAPER_DESIGN)
+    venv = curriculum.make_policy_env(cfg, "Base", 1, None, "cpu")
+    assert not isinstance(venv, VecNormalize) and set(venv.observation_space.spaces) == {
+        "joint_pos",
+        "joint_vel",
+    }
+    assert venv.get_attr("training_signal") == [False]
+    model = curriculum.new_ppo(cfg, "Base", venv, 0, "cpu", None)
+    assert type(model.policy).__name__ == "MultiInputActorCriticPolicy"
+    venv.close()
+    venv = curriculum.make_policy_env(tiny_config(), "Base", 1, None, "cpu")
+    assert isinstance(venv, VecNormalize) and venv.get_attr("training_signal") == [True]
+    venv.close()
+
+
+def test_stage_two_envs_play_the_left_hold_whatever_the_policys_left_hand():
+    """With rl.left_hold the stage-2 env (training and evaluation alike) ignores the policy's left 26
+    components and still follows its right 20; stage 1, and stage 2 without it, follow both."""
+    from vtao_lib.rl.task_design import policy_env
+
+    def joints_after(cfg, stage, action) -> np.ndarray:
+        env = policy_env(cfg, "Base", stage, bottles=[7], episode_length=5)
+        try:
+            env.reset(seed=0)
+            for _ in range(3):
+                obs, *_ = env.step(action)
+            return obs["joint_pos"]  # [48]: right hand's 24, then the left's
+        finally:
+            env.close()
+
+    base, left_up, right_up = np.zeros(46), np.zeros(46), np.zeros(46)
+    left_up[20:40], right_up[:20] = 0.8, 0.8
+    cfg = tiny_config()
+    held = joints_after(cfg, 2, base)
+    np.testing.assert_array_equal(joints_after(cfg, 2, left_up), held)
+    assert np.abs(joints_after(cfg, 2, right_up)[:24] - held[:24]).max() > 0.05
+    for free in ((cfg, 1), (tiny_config(left_hold=False), 2)):
+        assert np.abs(joints_after(*free, left_up)[24:] - joints_after(*free, base)[24:]).max() > 0.05
+
+
+def test_a_trained_policy_acts_on_observations_standardised_by_its_saved_statistics():
+    """TrainedPolicy: (x - mean) / sqrt(var + 1e-8), clipped to +-10, per key, worked out by hand here,
+    is what the learner predicts from; the critic's cap_state passes with the rest."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from vtao_lib.rl.trained_policy import TrainedPolicy
+
+    cfg = tiny_config()
+    venv = curriculum.make_policy_env(cfg, "Base", 1, None, "cpu")
+    model = curriculum.new_ppo(cfg, "Base", venv, 0, "cpu", None)
+    normaliser = venv if isinstance(venv, VecNormalize) else None
+    assert normaliser is not None
+    rng = np.random.default_rng(0)
+    for rms in normaliser.obs_rms.values():
+        rms.mean, rms.var = rng.normal(0, 1, rms.mean.shape), rng.uniform(0.5, 2.0, rms.var.shape)
+    keys = ("joint_pos", "joint_vel", "cap_state")
+    policy = TrainedPolicy("Base", model, keys, normaliser=normaliser)
+    obs = {key: rng.normal(0, 3, venv.observation_space[key].shape).astype(np.float32) for key in keys}
+    obs["joint_pos"][0] = 1e3  # beyond the clip
+    by_hand = {
+        key: np.clip((obs[key] - normaliser.obs_rms[key].mean) / np.sqrt(normaliser.obs_rms[key].var + 1e-8),
+                     -10.0, 10.0)[None].astype(np.float32)
+        for key in keys
+    }  # fmt: skip
+    expected, _ = model.predict(by_hand, deterministic=True)
+    np.testing.assert_allclose(policy.act(obs), expected[0], atol=1e-6)
+    raw, _ = model.predict({key: obs[key][None] for key in keys}, deterministic=True)
+    assert np.abs(raw[0] - expected[0]).max() > 1e-3  # the standardisation matters
+    venv.close()
+
+
 def test_training_success_is_the_moving_average_of_the_last_episodes_across_envs(tmp_path):
     log = IterationLog(
         tmp_path / "progress.csv", stage=1, iteration_steps=4, window_size=3, log=lambda _: None
     )
-    log.model = SimpleNamespace(logger=Logger(None, []))
+    log.model = SimpleNamespace(logger=Logger(None, []), get_vec_normalize_env=lambda: None)
 
     def summary(success, honest):
         return {"success": success, "honest_success": honest, "cap_angle": 4.5 if success else 1.0,
@@ -225,6 +321,23 @@ def test_training_success_is_the_moving_average_of_the_last_episodes_across_envs
     assert (row.reward, row.reward_a, row.reward_b) == (0.5, 1.0, -0.5)
 
 
+def test_the_reward_column_is_the_reward_the_env_paid_not_the_normalised_one(tmp_path):
+    log = IterationLog(
+        tmp_path / "progress.csv", stage=1, iteration_steps=2, window_size=3, log=lambda _: None
+    )
+    paid = SimpleNamespace(get_original_reward=lambda: np.array([2.0, -1.0]))  # what the envs returned
+    log.model = SimpleNamespace(logger=Logger(None, []), get_vec_normalize_env=lambda: paid)
+    log.locals = {
+        "infos": [{"reward_terms": {}}] * 2,
+        "dones": np.array([False, False]),
+        "rewards": np.array([0.3, -0.1]),
+    }  # rewards: PPO's view, scaled by the normaliser
+    log._on_step()
+    log.num_timesteps = 2
+    log._on_rollout_end()
+    assert pd.read_csv(tmp_path / "progress.csv").iloc[0].reward == pytest.approx(0.5)  # (2 - 1) / 2
+
+
 def test_curriculum_runs_both_stages_and_writes_its_layout(curriculum_run, encoder_path):
     out, final = curriculum_run
     assert final == out / "stage2" / "stage2_final.zip"
@@ -251,6 +364,11 @@ def policy_parameters(path) -> dict[str, torch.Tensor]:
     return PPO.load(path, device="cpu").policy.state_dict()
 
 
+def saved_count(zip_path) -> float:
+    """How many observations the normaliser saved beside a zip has averaged."""
+    return float(next(iter(load_normaliser(zip_path).obs_rms.values())).count)
+
+
 def test_stage_two_starts_from_the_stage_one_weights(curriculum_run, encoder_path, tmp_path):
     out, _ = curriculum_run
     stage1 = policy_parameters(out / "stage1" / "stage1_final.zip")
@@ -259,7 +377,11 @@ def test_stage_two_starts_from_the_stage_one_weights(curriculum_run, encoder_pat
                                     init_from=out / "stage1" / "stage1_final.zip", **QUIET)  # fmt: skip
     for name, value in policy_parameters(handed).items():
         assert torch.equal(value, stage1[name]), name
+    # The normaliser goes on from stage 1's statistics: 1 reset + 16 steps in each stage, 17 from scratch.
+    assert saved_count(out / "stage1" / "stage1_final.zip") == pytest.approx(17, abs=1e-3)
+    assert saved_count(handed) == pytest.approx(34, abs=1e-3)
     scratch = curriculum.train_stage(frozen, "VTAO", 0, 2, tmp_path / "b", encoder_path, **QUIET)
+    assert saved_count(scratch) == pytest.approx(17, abs=1e-3)
     assert any(not torch.equal(v, stage1[k]) for k, v in policy_parameters(scratch).items())
     # Other weights to start from (by content): the finished stage 2 is set aside, never resumed.
     logs = []
@@ -292,6 +414,10 @@ def test_an_interrupted_stage_resumes_from_its_checkpoint(tmp_path):
     # more ends at step 26. The count carries over the interruption: 1, then 2.
     assert list(rows.episodes) == [1, 2]
     assert PPO.load(final, device="cpu").num_timesteps == 32
+    # The normaliser resumed too: 1 reset + 16 steps before the checkpoint, 1 reset + 16 steps after.
+    assert saved_count(final) == pytest.approx(34, abs=1e-3)
+    checkpoint = json.loads((tmp_path / "stage1" / "state.json").read_text())["checkpoint"]
+    assert saved_count(tmp_path / "stage1" / checkpoint) == pytest.approx(34, abs=1e-3)
     assert json.loads((tmp_path / "stage1" / "state.json").read_text())["iterations"] == 2
     assert json.loads((tmp_path / "metadata.json").read_text())["iterations"] == 2
     # Another setting: the old run is set aside (not deleted) and the stage trains afresh.
@@ -304,7 +430,7 @@ def test_an_interrupted_stage_resumes_from_its_checkpoint(tmp_path):
         and (stale / "progress.csv").exists()
     )
     assert list(pd.read_csv(progress).iteration) == [1, 2, 3]
-    frames = rollout_frames(policies.load_policy(final), cfg, "Base", 1, 2, seed=3)
+    frames = rollout_frames(load_trained_policy(final, cfg, "Base"), cfg, 1, 2, seed=3)
     assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * 2  # rendered though Base sees no image
 
 
@@ -328,9 +454,7 @@ def test_figures_and_rollout_strip(curriculum_run, encoder_path, tmp_path):
     rows = curriculum.progress(out)
     x, boundary = rl_figures.curriculum_axis(rows)
     assert list(x) == [1, 2] and boundary == 1
-    frames = rollout_frames(
-        policies.load_policy(final), cfg, "VTAO", 2, 3, seed=5, encoder=load_encoder(encoder_path)
-    )
+    frames = rollout_frames(load_trained_policy(final, cfg, "VTAO", encoder_path), cfg, 2, 3, seed=5)
     assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * len(frames)
     assert frames[-1]["step"] <= 10 and all(f["tactile"].shape == (40,) for f in frames)
     paths = [

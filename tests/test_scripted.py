@@ -11,8 +11,13 @@ from vtao_lib.assets.hand_model import ACTUATED_JOINT_NAMES
 from vtao_lib.config import load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.scripted import backend_gait, gait_period, twist_gait
+from vtao_lib.study import BASE_PROFILE
 
 GAIT_BOTTLE = 3  # a seen bottle on which the open-loop gait unscrews the cap
+
+# The fingertip and palm pre-grasps these tests were written for (the default profile's are the pinch and
+# the wrap): the study's base profile's task.
+FINGERTIP_TASK = BASE_PROFILE
 
 
 def test_gait_actions_move_only_the_twisting_and_grasping_joints():
@@ -37,7 +42,7 @@ def test_gait_period_is_0_4_s():
 
 
 def _run_gait(physics_hz: int | None = None, amplitude: float = 1.0, steps: int = 100) -> dict:
-    cfg = load_config()
+    cfg = load_config(FINGERTIP_TASK)
     if physics_hz is not None:
         physics = dataclasses.replace(cfg.env.physics, physics_hz=physics_hz)
         cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, physics=physics))
@@ -78,7 +83,7 @@ SHORTEST_SEEN_BOTTLE = 2  # 0.110 m body: where a raised left thumb reached the 
 
 
 def _env(backend: str, steps: int) -> BimanualBottleCapEnv:
-    cfg = load_config()
+    cfg = load_config(FINGERTIP_TASK)
     cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, backend=backend))
     return BimanualBottleCapEnv(stage=1, obs_keys=("joint_pos",), episode_length=steps, config=cfg)
 

@@ -15,6 +15,7 @@ import torch
 from vtao_lib.config import load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty
+from vtao_lib.study import BASE_PROFILE
 
 ROOT = Path(__file__).resolve().parents[1]
 ARMS = sorted((ROOT / "config" / "study").glob("*.yaml"))
@@ -25,12 +26,13 @@ def test_every_arm_config_resolves_and_keeps_the_definitions(arm):
     """The paper's rewards, the honesty gate and the bottles are every arm's; the one documented exception:
     from the left wrap the stage-2 left target p_t is the wrap's palm (offset 0), which is already where the
     paper's p_t is, at the body (6 cm on from its pre-grasp, 6 cm off the body)."""
-    cfg, default = load_config(arm), load_config()
+    cfg, base = load_config(arm), load_config(BASE_PROFILE)
     reward = cfg.env.reward
     if cfg.env.left_pregrasp == "wrap" and reward.left_target_offset_y == 0.0:
-        reward = dataclasses.replace(reward, left_target_offset_y=default.env.reward.left_target_offset_y)
-    assert reward == default.env.reward and cfg.env.honesty == default.env.honesty
-    assert cfg.bottles == default.bottles
+        reward = dataclasses.replace(reward, left_target_offset_y=base.env.reward.left_target_offset_y)
+    assert base.env.left_pregrasp == "palm" and base.env.reward.left_target_offset_y == -0.06  # the paper's
+    assert reward == base.env.reward and cfg.env.honesty == base.env.honesty
+    assert cfg.bottles == base.bottles == load_config().bottles
 
 
 def _step(explained=0.0, unexplained=0.0, penetration=0.0, force=0.0) -> HonestyTracker:

@@ -353,6 +353,10 @@ class RLConfig:
     success_window: int = _f(lo=1, doc="training success: moving average over this many last episodes")
     checkpoint_every: int = _f(lo=1, doc="iterations between checkpoints (and at each stage's end)")
     threads: int = _f(lo=0, hi=256, doc="torch threads of the PPO process (0: torch's default)")
+    normalise: bool = _f(doc="running standardisation of observations (images excepted) and rewards")
+    asymmetric_critic: bool = _f(doc="the value function also sees cap_state (rl/asymmetric.py)")
+    training_signal: bool = _f(doc="train with env.training_signal (honesty-aware; never the evaluation)")
+    left_hold: bool = _f(doc="stage 2 (and its evaluation): the left hand plays the wrap's scripted hold")
 
 
 @dataclass(frozen=True)
@@ -564,6 +568,11 @@ def _check_consistency(cfg: Config) -> None:
         raise ConfigError(
             "config key 'learnability.left_hold': the scripted hold is the wrap's, expected "
             f"env.left_pregrasp 'wrap', got {cfg.env.left_pregrasp!r}"
+        )
+    if cfg.rl.left_hold and cfg.env.left_pregrasp != "wrap":
+        raise ConfigError(
+            "config key 'rl.left_hold': the scripted hold is the wrap's, expected env.left_pregrasp "
+            f"'wrap', got {cfg.env.left_pregrasp!r}"
         )
     for key in ("gait_press_range", "gait_amplitude_range"):
         value = getattr(lc, key)

@@ -7,7 +7,9 @@ One CSV row per episode (the contract of ``vtao_lib.eval.stats``): method, seed,
 substeps_factor, cap_angle, explained_fraction, max_penetration, max_contact_force, success (the paper's
 definition) and honest_success (also >= 80 % of the rotation explained, penetration < 5 mm, contact
 force < 20 N). Episode e of bottle b resets with seed ``1_000_000 + 10_000 * seed + 100 * b + e``, so
-every method meets the same initial states, and none of the training resets.
+every method meets the same initial states, and none of the training resets. The policy acts as it was
+trained (``rl/trained_policy.py``: its encoder and normaliser) in the env of its design
+(``rl/task_design.py``: with ``rl.left_hold`` the stage-2 left hand plays the scripted hold here too).
 
     python -m vtao_lib.eval.protocol --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
         [--encoder encoder.pt] [--bottles FOLDER]
@@ -34,9 +36,8 @@ from vtao_lib.config import Config, load_config, with_substeps_scaled
 from vtao_lib.eval.stats import EPISODE_COLUMNS
 from vtao_lib.experiments import get_variant
 from vtao_lib.provenance import git_commit
-from vtao_lib.rl.encoder_features import encoder_observation
-from vtao_lib.rl.policies import load_policy, open_encoder, policy_spec
-from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.rl.task_design import policy_env
+from vtao_lib.rl.trained_policy import TrainedPolicy, load_trained_policy
 
 COLUMNS = EPISODE_COLUMNS  # the contract of vtao_lib.eval.stats
 EVAL_SEED_BASE = 1_000_000
@@ -46,15 +47,11 @@ def episode_seed(seed: int, bottle: int, episode: int) -> int:
     return EVAL_SEED_BASE + 10_000 * seed + 100 * bottle + episode
 
 
-def run_episode(env: BimanualBottleCapEnv, model, obs_keys, encoder, device, reset_seed: int, bottle: int):
+def run_episode(env, policy: TrainedPolicy, reset_seed: int, bottle: int) -> dict:
     """One deterministic episode; returns the env's episode summary."""
     obs, _ = env.reset(seed=reset_seed, options={"bottle": bottle})
     while True:
-        batch = {key: obs[key][None] for key in obs_keys}  # [1, ...]
-        if encoder is not None:
-            batch = encoder_observation(encoder, batch, device)
-        action, _ = model.predict(batch, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(action[0])
+        obs, _, terminated, truncated, info = env.step(policy.act(obs))
         if terminated or truncated:
             return info["episode_summary"]
 
@@ -71,10 +68,7 @@ def evaluate_policy(
     """Every evaluation episode of one trained policy, as rows of :data:`COLUMNS` (on ``user_bottles``
     instead of the seen and unseen sets when given)."""
     name = get_variant(variant).name
-    device = torch.device("cpu")
-    encoder = open_encoder(name, encoder_path, cfg, device)
-    model = load_policy(policy_path, device=device)
-    obs_keys, _, _ = policy_spec(name, cfg)
+    policy = load_trained_policy(policy_path, cfg, name, encoder_path)
     ev = cfg.evaluation
     runs = [(1, ev.episodes_per_bottle), (ev.robustness_substeps_factor, ev.robustness_episodes_per_bottle)]
     selection = list(user_bottles) if user_bottles else [*cfg.bottles.seen, *cfg.bottles.unseen]
@@ -83,15 +77,10 @@ def evaluate_policy(
         if episodes == 0:
             continue
         env_cfg = cfg if factor == 1 else with_substeps_scaled(cfg, factor)
-        env = BimanualBottleCapEnv(
-            stage=ev.stage,
-            bottles=selection,
-            obs_keys=obs_keys,
-            config=env_cfg,
-        )
+        env = policy_env(env_cfg, name, ev.stage, bottles=selection)
         # The env numbers user bottles after the procedural set: their split is the ids it gives them.
         splits = (
-            {"user": env.bottle_ids}
+            {"user": env.unwrapped.bottle_ids}
             if user_bottles
             else {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
         )
@@ -100,9 +89,7 @@ def evaluate_policy(
                 for bottle in bottles:
                     start = time.perf_counter()
                     for e in range(episodes):
-                        summary = run_episode(
-                            env, model, obs_keys, encoder, device, episode_seed(seed, bottle, e), bottle
-                        )
+                        summary = run_episode(env, policy, episode_seed(seed, bottle, e), bottle)
                         rows.append(
                             {
                                 "method": name, "seed": seed, "bottle": bottle, "split": split, "episode": e,

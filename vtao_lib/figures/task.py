@@ -192,8 +192,9 @@ def scene_figure(cfg: Config, path: str | os.PathLike, bottle: int | None = None
         obs, _ = _reset(env, cfg, bottle)
         ego = obs["rgb"]
         # A visual-only marker, added after the ego render (the env is closed right after).
-        _add_marker(env.scene.client, EYE, (0.9, 0.1, 0.1, 1.0))
-        third = third_person_view(env.scene.client)
+        client = env.scene.drawing_client()  # the scene's own on PyBullet, a posed copy on MuJoCo
+        _add_marker(client, EYE, (0.9, 0.1, 0.1, 1.0))
+        third = third_person_view(client)
     finally:
         env.close()
     fig = new_figure(SCENE_PX)

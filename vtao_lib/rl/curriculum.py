@@ -8,12 +8,18 @@ steps of each of ``rl.n_envs`` envs (subprocess workers when more than one) on t
 for a pre-trained method :class:`EncoderFeatures` turns the observations into {h_fs, proprioception}.
 Seeds: PPO and torch get ``1000 * seed``, env worker k ``1000 * seed + k``.
 
+The design around PPO is the ``rl`` section's (``rl/task_design.py``; the default profile takes the
+learnability study's winner, ``config/paper.yaml`` the paper's plain PPO): ``normalise`` standardises
+observations (images excepted) and rewards, saved beside every zip and carried from stage 1 into stage 2;
+``asymmetric_critic`` gives the value function ``cap_state``; ``training_signal`` trains with the env's
+honesty-aware signal (``env.training_signal``); ``left_hold`` scripts the left hand's hold in stage 2.
+
 Layout of ``out_dir``::
 
     stage{1,2}/progress.csv         one row per iteration (vtao_lib.rl.iteration_log)
     stage{1,2}/tensorboard/         SB3's scalars and the same curves (curriculum/...)
     stage{1,2}/checkpoints/, state.json   the latest checkpoint (vtao_lib.rl.stage_checkpoint)
-    stage{1,2}/stage{1,2}_final.zip the stage's final PPO
+    stage{1,2}/stage{1,2}_final.zip the stage's final PPO (and its .normaliser.pkl with rl.normalise)
     metadata.json                   written last, once the final stage is done
 
 A stage resumes from its latest checkpoint (every ``rl.checkpoint_every`` iterations), also when its
@@ -46,17 +52,20 @@ from vtao_lib.models.encoder import FrozenEncoder, resolve_device
 from vtao_lib.provenance import provenance
 from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
-from vtao_lib.rl.learners import make_learner, make_vec_env
+from vtao_lib.rl.learners import load_learner, make_learner, make_normaliser, make_vec_env
 from vtao_lib.rl.policies import open_encoder, policy_spec
 from vtao_lib.rl.stage_checkpoint import (
     CHECKPOINTS,
     STATE,
     PeriodicCheckpoint,
+    load_normaliser,
+    normaliser_path,
     read_state,
     save_checkpoint,
     save_model,
     write_json,
 )
+from vtao_lib.rl.task_design import critic_keys, observation_keys, stage_design
 from vtao_lib.run_identity import differences, input_digests, set_aside
 
 CREATED_BY = "vtao_lib.rl.curriculum"
@@ -94,13 +103,34 @@ def training_definition(cfg: Config) -> dict:
 
 # ----- envs, encoder, PPO -------------------------------------------------------------------------------
 def make_policy_env(
-    cfg: Config, variant_name: str, stage: int, encoder: FrozenEncoder | None, device
+    cfg: Config,
+    variant_name: str,
+    stage: int,
+    encoder: FrozenEncoder | None,
+    device,
+    normaliser_from: str | Path | None = None,
 ) -> VecEnv:
-    """The envs as the method's policy sees them (``rl.n_envs`` stage envs on the seen bottles, with
-    episode stats): raw observations, or {h_fs, proprio} with an encoder."""
-    obs_keys, _, _ = policy_spec(variant_name, cfg)
-    venv = VecMonitor(make_vec_env(cfg, stage, cfg.rl.n_envs, obs_keys))
-    return EncoderFeatures(venv, encoder, device) if encoder is not None else venv
+    """The envs as the method's learner sees them (``rl.n_envs`` stage envs on the seen bottles, through
+    the stage's design, with episode stats): raw observations, or {h_fs, proprio} with an encoder (the
+    critic's keys passed through), then standardised with ``rl.normalise``: by fresh statistics, or by
+    those saved with the zip ``normaliser_from`` (a checkpoint resumed, stage 1's final for stage 2)."""
+    keys = observation_keys(cfg, variant_name)
+    venv = make_vec_env(
+        cfg,
+        stage,
+        cfg.rl.n_envs,
+        keys,
+        training_signal=cfg.rl.training_signal,
+        design=stage_design(cfg, stage),
+    )
+    venv = VecMonitor(venv)
+    if encoder is not None:
+        venv = EncoderFeatures(venv, encoder, device, critic_keys(cfg))
+    if not cfg.rl.normalise:
+        return venv
+    if normaliser_from is None:
+        return make_normaliser(venv, cfg.rl.gamma)
+    return load_normaliser(normaliser_from, venv)
 
 
 def new_ppo(cfg: Config, variant_name: str, venv: VecEnv, seed: int, device, tensorboard: Path) -> PPO:
@@ -110,15 +140,14 @@ def new_ppo(cfg: Config, variant_name: str, venv: VecEnv, seed: int, device, ten
     return make_learner(venv, cfg.rl, 1000 * seed, extractor, device, tensorboard)
 
 
-def load_stage_weights(model: PPO, init_from: Path, variant_name: str, device) -> None:
-    """Load a finished stage's parameters (policy and optimizer) into ``model``; refuse another method's."""
+def check_stage_source(init_from: Path, variant_name: str) -> None:
+    """Refuse a missing zip to start from, or another method's."""
     init_from = Path(init_from)
     if not init_from.is_file():
         raise FileNotFoundError(f"{init_from}: no such PPO zip to start from")
     source = read_state(init_from.parent)
     if source is not None and source["variant"] != variant_name:
         raise ValueError(f"{init_from} was trained for variant {source['variant']}, not {variant_name}")
-    model.set_parameters(str(init_from), exact_match=True, device=device)
 
 
 # ----- training -----------------------------------------------------------------------------------------
@@ -141,6 +170,8 @@ def train_stage(
     iterations = stage_iterations(cfg, stage)
     if iterations == 0:
         raise ValueError(f"rl.stage{stage}_iterations is 0: stage {stage} has nothing to train")
+    if init_from is not None:
+        check_stage_source(init_from, name)
     device = resolve_device(cfg.device)
     encoder = open_encoder(name, encoder_path, cfg, device)
     out, directory, final = Path(out_dir), stage_dir(out_dir, stage), final_model(out_dir, stage)
@@ -160,17 +191,16 @@ def train_stage(
         torch.set_num_threads(cfg.rl.threads)
     reset_outputs(out, directory, final, state, done)
     iteration_steps = cfg.rl.n_steps * cfg.rl.n_envs
-    venv = make_policy_env(cfg, name, stage, encoder, device)
+    checkpoint = None if state is None else directory / state["checkpoint"]
+    venv = make_policy_env(cfg, name, stage, encoder, device, checkpoint or init_from)
     try:
-        if state is None:
+        if checkpoint is None:
             model = new_ppo(cfg, name, venv, seed, device, directory / TENSORBOARD)
-            if init_from is not None:
-                load_stage_weights(model, init_from, name, device)
+            if init_from is not None:  # a finished stage's policy and optimizer
+                model.set_parameters(str(init_from), exact_match=True, device=device)
         else:
-            checkpoint = directory / state["checkpoint"]
             log(f"{name} stage {stage}: resuming {checkpoint} after iteration {done} of {iterations}")
-            board = str(directory / TENSORBOARD)
-            model = PPO.load(checkpoint, env=venv, device=device, tensorboard_log=board)
+            model = load_learner(checkpoint, cfg.rl, venv, device, directory / TENSORBOARD)
         previous = state or {"seconds": 0.0, "window": [], "episodes": 0, "init_from": init_from}
         stats = IterationLog(
             directory / PROGRESS, stage, iteration_steps, cfg.rl.success_window, previous["window"],
@@ -211,6 +241,7 @@ def reset_outputs(out: Path, directory: Path, final: Path, state: dict | None, d
     """Mark the run unfinished and drop the outputs that the checkpoint resumed from does not cover."""
     (out / METADATA).unlink(missing_ok=True)
     final.unlink(missing_ok=True)
+    normaliser_path(final).unlink(missing_ok=True)
     directory.mkdir(parents=True, exist_ok=True)
     if state is None:  # leftovers of a run interrupted before its first checkpoint
         (directory / PROGRESS).unlink(missing_ok=True)
@@ -233,8 +264,9 @@ def resumable_state(
     if not differ:
         return state
     log(f"{directory} holds a run with another {', '.join(differ)}; starting fresh")
-    final = final_model(directory.parent, identity["stage"]).name
-    set_aside(directory, (STATE, CHECKPOINTS, PROGRESS, TENSORBOARD, final), log)
+    final = final_model(directory.parent, identity["stage"])
+    names = (STATE, CHECKPOINTS, PROGRESS, TENSORBOARD, final.name, normaliser_path(final).name)
+    set_aside(directory, names, log)
     return None
 
 

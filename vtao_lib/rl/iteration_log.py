@@ -8,7 +8,8 @@ per wall second (collection with the encoder, not the PPO update).
 
 Columns: stage, iteration, timesteps, episodes, success, honest_success, cap_angle, explained_fraction,
 max_penetration (m), max_contact_force (N), peak_cap_speed, bottle_fell (window means), reward (mean step
-reward), steps_per_s, then ``reward_<term>`` for each of the stage's reward terms.
+reward as the env paid it, before a normaliser's scaling), steps_per_s, then ``reward_<term>`` for each of
+the stage's reward terms.
 """
 
 from __future__ import annotations
@@ -73,7 +74,9 @@ class IterationLog(BaseCallback):
                 self.window.append(plain(info["episode_summary"]))
                 self.episodes += 1
         self._steps += len(self.locals["dones"])
-        self._reward += float(np.sum(self.locals["rewards"]))
+        normaliser = self.model.get_vec_normalize_env()
+        paid = self.locals["rewards"] if normaliser is None else normaliser.get_original_reward()
+        self._reward += float(np.sum(paid))
         return True
 
     def _on_rollout_end(self) -> None:

@@ -4,8 +4,9 @@ learnability study (``study/learners.py``, ``benchmarks/study.py``) both build t
 The envs are the task (``sim/env.py``) with the learner's observation keys, each optionally wrapped by an
 action design (``design``: the study's residual on the gait, gait parameters, left hand alone or its
 scripted hold). The learner is stable-baselines3's PPO or SAC with the settings of a config section:
-``cfg.rl`` (the curriculum: PPO, the paper's settings in ``config/paper.yaml``) or ``cfg.learnability``
-(a study arm: its algorithm, asymmetric critic and KL limit), with a method's features extractor.
+``cfg.rl`` (the curriculum: PPO, with or without the asymmetric critic; ``config/paper.yaml``: the paper's
+settings, one critic) or ``cfg.learnability`` (a study arm: its algorithm, asymmetric critic and KL
+limit), with a method's features extractor.
 """
 
 from __future__ import annotations
@@ -69,10 +70,10 @@ def make_normaliser(venv: VecEnv, gamma: float) -> VecNormalize:
 
 
 def _design(section: RLConfig | LearnabilityConfig) -> tuple[str, bool, float | None]:
-    """(algorithm, asymmetric critic, PPO's KL limit) of a section: the curriculum's ``rl`` is PPO with one
-    critic and no KL limit."""
+    """(algorithm, asymmetric critic, PPO's KL limit) of a section: the curriculum's ``rl`` is PPO with no
+    KL limit."""
     if isinstance(section, RLConfig):
-        return "ppo", False, None
+        return "ppo", section.asymmetric_critic, None
     return section.algorithm, section.asymmetric_critic, section.target_kl or None
 
 
@@ -103,11 +104,16 @@ def make_learner(
 
 
 def load_learner(
-    path: str | Path, section: RLConfig | LearnabilityConfig, env: VecEnv | None = None, device="cpu"
+    path: str | Path,
+    section: RLConfig | LearnabilityConfig,
+    env: VecEnv | None = None,
+    device="cpu",
+    tensorboard: Path | None = None,
 ) -> BaseAlgorithm:
     """A saved learner of the section's kind; its policy class is the section's, not the one pickled in the
     zip (which names the module it lived in when saved: checkpoints outlive a move of the code)."""
     algorithm, asymmetric, _ = _design(section)
     algo, policy = (SAC, AsymmetricSACPolicy) if algorithm == "sac" else (PPO, AsymmetricActorCriticPolicy)
     custom = {"policy_class": policy} if asymmetric else None
-    return algo.load(str(path), env=env, device=device, custom_objects=custom)
+    board = {"tensorboard_log": str(tensorboard)} if tensorboard is not None else {}
+    return algo.load(str(path), env=env, device=device, custom_objects=custom, **board)

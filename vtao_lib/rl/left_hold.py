@@ -1,13 +1,13 @@
 """Stage 2 with the left hand's grasp given: the wrap's scripted hold, and optionally a residual on it.
 
-Stage 2 of the end-to-end wrap arm lost its stage-1 twist because PPO's left hand let the free body go
-(README "The left wrap"): the paper's stage-2 left reward pays the palm's distance to the body, not the
-grip. Here the left hand's 26 action components (20 joints, 6 base) are the scripted hold of the episode's
-bottle (``sim/left_wrap.hold_actions``, solved once per bottle) plus ``residual`` times the policy's left
-part, clipped to the action box; the right hand's 20 stay the policy's. The action space keeps its 46
-components, so the stage-1 weights load unchanged. With ``learnability.left_hold_stage1`` stage 1 plays the
-hold too, so the stage-1 policy learns its twist beside the hand that will hold the free bottle. A
-documented deviation of the learnability study: the paper learns both hands.
+Stage 2 of the learnability study's end-to-end wrap arm lost its stage-1 twist because PPO's left hand let
+the free body go (README "The left wrap"): the paper's stage-2 left reward pays the palm's distance to the
+body, not the grip. Here the left hand's 26 action components (20 joints, 6 base) are the scripted hold of
+the episode's bottle (``sim/left_wrap.hold_actions``, solved once per bottle) plus ``residual`` times the
+policy's left part, clipped to the action box; the right hand's 20 stay the policy's. The action space
+keeps its 46 components, so the stage-1 weights load unchanged. Used by the curriculum's stage 2 with
+``rl.left_hold`` and by study arms with ``learnability.left_hold`` (and ``left_hold_stage1``: stage 1
+plays the hold too). A documented deviation: the paper learns both hands.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ import numpy as np
 
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.left_wrap import hold_actions
-from vtao_lib.study.left_policy import LEFT_ACTIONS
+
+LEFT_ACTIONS = slice(20, 46)  # the left hand's 20 joints, then its 6 base components
 
 
 class LeftHold(gym.Wrapper):

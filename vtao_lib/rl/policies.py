@@ -16,11 +16,8 @@ The policy and value MLPs (``cfg.rl.net_arch``) follow the features; actor and c
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import torch
 from gymnasium import spaces
-from stable_baselines3 import PPO
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import Tensor, nn
 
@@ -148,8 +145,3 @@ def open_encoder(variant_name: str, encoder_path, cfg: Config, device) -> Frozen
             f"env.image_size = {cfg.env.image_size} px"
         )
     return encoder
-
-
-def load_policy(path: str | Path, device: str | torch.device = "cpu") -> PPO:
-    """A stage's PPO zip (e.g. :func:`final_model`), without envs."""
-    return PPO.load(Path(path), device=device)

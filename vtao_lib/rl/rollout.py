@@ -6,46 +6,24 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3 import PPO
 
 from vtao_lib.config import Config
-from vtao_lib.models.encoder import FrozenEncoder
-from vtao_lib.rl.encoder_features import encoder_observation
-from vtao_lib.rl.policies import policy_spec
-from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.rl.task_design import policy_env
+from vtao_lib.rl.trained_policy import TrainedPolicy
 
 
-def rollout_frames(
-    model: PPO,
-    cfg: Config,
-    variant: str,
-    stage: int,
-    n_frames: int,
-    seed: int,
-    encoder: FrozenEncoder | None = None,
-    device="cpu",
-) -> list[dict]:
-    """``n_frames`` evenly spaced steps of one deterministic episode on a seen bottle.
+def rollout_frames(policy: TrainedPolicy, cfg: Config, stage: int, n_frames: int, seed: int) -> list[dict]:
+    """``n_frames`` evenly spaced steps of one deterministic episode of ``policy`` on a seen bottle, in the
+    env of its design (``rl/task_design.policy_env``).
 
     Each frame: "rgb" [S, S, 3] uint8 rendered at ``env.image_size`` whether or not the policy sees it,
     "tactile" [40] (right hand's 20 sensors, then the left's), "step", "cap_angle", "success" and
-    "honest_success" after that step. ``encoder``: the frozen encoder of a pre-trained method.
+    "honest_success" after that step.
     """
-    obs_keys, needs_encoder, _ = policy_spec(variant, cfg)
-    if needs_encoder != (encoder is not None):
-        raise ValueError(f"variant {variant}: expected {'an' if needs_encoder else 'no'} encoder")
-    keys = tuple(dict.fromkeys((*obs_keys, "tactile")))  # tactile for the readout
-    env = BimanualBottleCapEnv(
-        stage=stage, bottles="seen", obs_keys=keys, render_mode="rgb_array", config=cfg
-    )
-
-    def act(obs: dict[str, np.ndarray]) -> np.ndarray:
-        batch = {key: obs[key][None] for key in obs_keys}  # [1, ...]
-        if encoder is not None:
-            batch = encoder_observation(encoder, batch, device)
-        return model.predict(batch, deterministic=True)[0][0]
-
-    return record_frames(env, act, n_frames, seed)
+    env = policy_env(
+        cfg, policy.variant, stage, extra_obs_keys=("tactile",), bottles="seen", render_mode="rgb_array"
+    )  # tactile for the readout
+    return record_frames(env, policy.act, n_frames, seed)
 
 
 def record_frames(env: gym.Env, act: Callable[[dict], np.ndarray], n_frames: int, seed: int) -> list[dict]:

@@ -1,20 +1,24 @@
 """Checkpoints of one curriculum stage: PPO zips and the ``state.json`` that names the latest one.
 
-A checkpoint is written in two atomic steps: the PPO zip under ``checkpoints/``, then ``state.json``
-naming it (the commit point: the zip it names always exists), then older zips are removed. A stage is
-resumed by loading the zip ``state.json`` names; the state also carries the episode window of the
-training-success moving average, so the curve continues where it stopped.
+A checkpoint is written in atomic steps: the normaliser beside the zip when the learner's env has one
+(``rl.normalise``: ``<zip stem>.normaliser.pkl``, :func:`normaliser_path`), the PPO zip under
+``checkpoints/``, then ``state.json`` naming it (the commit point: the files it names always exist), then
+older ones are removed. A stage is resumed by loading the zip ``state.json`` names (and its normaliser);
+the state also carries the episode window of the training-success moving average, so the curve continues
+where it stopped.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import pickle
 from collections.abc import Callable
 from pathlib import Path
 
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from vtao_lib.atomic import write_atomic
 
@@ -43,10 +47,35 @@ def write_json(path: Path, data: dict) -> Path:
     return write_atomic(path, lambda f: f.write(text), binary=False)
 
 
+def normaliser_path(model_path: str | Path) -> Path:
+    """Where the observation and reward normaliser of the PPO zip ``model_path`` is kept: beside it."""
+    model_path = Path(model_path)
+    return model_path.with_name(f"{model_path.stem}.normaliser.pkl")
+
+
 def save_model(model: PPO, path: Path) -> Path:
-    """``model`` as an SB3 zip at ``path``, atomically."""
+    """``model`` as an SB3 zip at ``path`` (its env's normaliser first, beside it), atomically."""
     path.parent.mkdir(parents=True, exist_ok=True)
+    normaliser = model.get_vec_normalize_env()
+    if normaliser is not None:
+        write_atomic(normaliser_path(path), lambda f: pickle.dump(normaliser, f))
     return write_atomic(path, model.save)
+
+
+def load_normaliser(model_path: str | Path, venv: VecEnv | None = None) -> VecNormalize:
+    """The normaliser saved with the PPO zip ``model_path``, around ``venv`` if given (to train on; else
+    only its statistics, to act: ``training`` off)."""
+    path = normaliser_path(model_path)
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{path}: no normaliser beside {Path(model_path).name} (rl.normalise trains with one)"
+        )
+    if venv is not None:
+        return VecNormalize.load(str(path), venv)
+    with open(path, "rb") as f:
+        normaliser = pickle.load(f)
+    normaliser.training = False
+    return normaliser
 
 
 def save_checkpoint(model: PPO, stage_dir: Path, state: dict) -> Path:
@@ -54,8 +83,9 @@ def save_checkpoint(model: PPO, stage_dir: Path, state: dict) -> Path:
     name = f"{CHECKPOINTS}/iteration_{state['iterations']:05d}.zip"
     path = save_model(model, stage_dir / name)
     write_json(stage_dir / STATE, {**state, "checkpoint": name})
-    for old in (stage_dir / CHECKPOINTS).glob("iteration_*.zip"):
-        if old != path:
+    keep = {path, normaliser_path(path)}
+    for old in (stage_dir / CHECKPOINTS).glob("iteration_*"):
+        if old not in keep:
             old.unlink()
     return path
 

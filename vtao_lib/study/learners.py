@@ -18,10 +18,10 @@ from vtao_lib.config import Config
 from vtao_lib.rl import learners
 from vtao_lib.rl.asymmetric import CRITIC_ONLY_KEYS
 from vtao_lib.rl.learner_inputs import LearnerInputs
+from vtao_lib.rl.left_hold import LeftHold
 from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.study.gait_parameters import GaitParameters
-from vtao_lib.study.left_hold import LeftHold
 from vtao_lib.study.left_policy import LeftHandPolicy
 from vtao_lib.study.residual import GaitResidual, learner_gait
 
@@ -45,7 +45,7 @@ def arm_design(cfg: Config, stage: int) -> learners.EnvDesign:
     ``learnability.gait_parameters`` (``study/gait_parameters.py``), or the left hand's part alone with
     ``learnability.left_only`` (``study/left_policy.py``); in stage 2 (and in stage 1 with
     ``left_hold_stage1``) the left hand plays the wrap's scripted hold with ``learnability.left_hold``
-    (``study/left_hold.py``)."""
+    (``rl/left_hold.py``)."""
     lc = cfg.learnability
 
     def design(env: gym.Env) -> gym.Env:

@@ -15,10 +15,9 @@ import numpy as np
 from gymnasium import spaces
 
 from vtao_lib.config import EnvConfig
+from vtao_lib.rl.left_hold import LEFT_ACTIONS
 from vtao_lib.sim.pinch_gait import PINCH, scripted_actions
 from vtao_lib.study.residual import GaitClock
-
-LEFT_ACTIONS = slice(20, 46)  # the left hand's 20 joints, then its 6 base components
 
 
 class LeftHandPolicy(GaitClock):

@@ -418,9 +418,7 @@ class MujocoScene(SceneBase):
         if size < 16:
             raise ValueError(f"image_size: expected at least 16 px, got {size}")
         if self.cfg.mujoco.renderer == "tinyrenderer":
-            if self._mirror is None:
-                self._mirror = TinyRendererMirror(self.cfg, self.stage, self.bottles)
-            return self._mirror.render(self, camera, size)
+            return self._tiny_renderer().render(self, camera, size)
         key = (self.bottle_index, size)
         if key not in self._renderers:
             context = getattr(mujoco.gl_context.GLContext, "__module__", "")
@@ -436,6 +434,16 @@ class MujocoScene(SceneBase):
         renderer = self._renderers[key]
         renderer.update_scene(self.d, camera="head")
         return renderer.render().copy()
+
+    def _tiny_renderer(self) -> TinyRendererMirror:
+        if self._mirror is None:
+            self._mirror = TinyRendererMirror(self.cfg, self.stage, self.bottles)
+        return self._mirror
+
+    def drawing_client(self) -> int:
+        """A PyBullet client showing this state (a physics-free copy, posed now), for figures drawn with
+        PyBullet's renderer; what is added to it never reaches the physics."""
+        return self._tiny_renderer().pose(self).client
 
     def close(self) -> None:
         if self._mirror is not None:

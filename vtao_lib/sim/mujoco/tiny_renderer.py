@@ -23,6 +23,10 @@ class TinyRendererMirror:
 
     def render(self, scene, camera: HeadCamera, size: int) -> np.ndarray:
         """[size, size, 3] uint8 RGB of ``scene`` (a MujocoScene) from ``camera``."""
+        return self.pose(scene).render(camera, size)
+
+    def pose(self, scene) -> BottleCapScene:
+        """The PyBullet copy, posed as ``scene`` (a MujocoScene) is now."""
         copy = self.copy
         copy.load_bottle(scene.bottle_index)
         for source, target in ((scene.right, copy.right), (scene.left, copy.left)):
@@ -33,7 +37,7 @@ class TinyRendererMirror:
             target.set_root_pose(*source.root_frame())
         position, rotation = scene.bottle_frame()
         copy.pose_bottle(position, rotation, scene.cap_angle)
-        return copy.render(camera, size)
+        return copy
 
     def close(self) -> None:
         self.copy.close()

@@ -307,6 +307,10 @@ class BottleCapScene(SceneBase):
         """[size, size, 3] uint8 RGB image of the head camera (TinyRenderer)."""
         return render_camera(camera, size, self.client)
 
+    def drawing_client(self) -> int:
+        """The PyBullet client of this scene, for figures drawn with PyBullet's renderer."""
+        return self.client
+
     def close(self) -> None:
         if self.client is not None and p.isConnected(self.client):
             p.disconnect(self.client)
