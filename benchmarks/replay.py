@@ -27,6 +27,7 @@ from vtao_lib.config import Config, config_from_dict, load_config, merge_profile
 from vtao_lib.figures.rl import rollout_strip
 from vtao_lib.rl.learner_inputs import LearnerInputs, learner_inputs
 from vtao_lib.rl.learners import load_learner
+from vtao_lib.rl.replay import episode_line
 from vtao_lib.study import BASE_PROFILE
 from vtao_lib.study.learners import (
     EVAL_SEED,
@@ -77,15 +78,6 @@ def replay(
     summaries = evaluate_protocol(model, norm, cfg, stage, bottles, per_bottle, inputs)  # bottle-major
     order = [b * per_bottle + k for k in range(per_bottle) for b in range(len(bottles))]  # bottles in turn
     return [summaries[i] for i in order[:episodes]]
-
-
-def episode_line(s: dict) -> str:
-    return (
-        f"bottle {s['bottle']:2d}  steps {s['steps']:3d}  cap {s['cap_angle']:+6.2f} rad  "
-        f"explained {s['explained_fraction']:5.2f}  penetration {1000 * s['max_penetration']:4.1f} mm  "
-        f"force {s['max_contact_force']:5.1f} N  left links {s['left_links_on_body']}  "
-        f"fell {int(s['bottle_fell'])}  success {int(s['success'])}  honest {int(s['honest_success'])}"
-    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -482,3 +482,26 @@ def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(
     rows = evaluate_policy(cfg, "VTAO", 0, final, encoder_path, log=lambda _: None, user_bottles=user)
     assert [(r["split"], r["bottle"]) for r in rows] == [("user", 15), ("user", 16)]
     assert all(np.isfinite(r["cap_angle"]) for r in rows)
+
+
+def test_replay_prints_each_episode_and_draws_a_strip(curriculum_run, encoder_path, tmp_path, capsys):
+    """``python -m vtao_lib.figures.replay``: the method and stage from the stage's state.json, the seen
+    bottles in turn, one line each, the shares those lines give, and the strip."""
+    import yaml
+
+    from vtao_lib.config import to_dict
+    from vtao_lib.figures import replay as replay_command
+
+    _, final = curriculum_run
+    profile = tmp_path / "tiny.yaml"
+    profile.write_text(yaml.safe_dump(to_dict(tiny_config())))
+    strip = tmp_path / "strip.png"
+    argv = [str(final), "--config", str(profile), "--encoder", str(encoder_path), "--episodes", "3"]
+    assert replay_command.main([*argv, "--strip", str(strip)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    episodes = [line.split() for line in lines if line.startswith("bottle")]
+    seen = tiny_config().bottles.seen
+    assert [int(fields[1]) for fields in episodes] == list(seen[:3])
+    honest = sum(int(fields[-1]) for fields in episodes)
+    assert f"VTAO, stage 2: 3 episodes, {honest / 3:.0%} honest" in lines[3]
+    assert strip.stat().st_size > 1000

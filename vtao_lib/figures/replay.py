@@ -1,0 +1,68 @@
+"""Replay a trained curriculum policy: what each episode did, and a strip of its frames.
+
+    python -m vtao_lib.figures.replay artifacts/default/rl/VTAO/0/stage2/stage2_final.zip \
+        --encoder artifacts/default/pretrain/VTAO/encoder.pt --episodes 20 --strip strip.png
+
+``policy`` is a stage's zip written by ``vtao_lib.rl.curriculum`` (a final zip or a checkpoint; its
+normaliser beside it with ``rl.normalise``). The method and stage come from the stage's ``state.json``
+(``--variant`` / ``--stage`` to choose); ``--config`` is the profile it was trained with (default: the
+default profile). Episodes as ``vtao_lib.rl.replay`` plays them; one line each: bottle, steps, cap angle,
+explained share, penetration, control-step force, left links on the body, fall, success and honest
+success; then the shares. ``--strip`` renders the first episode as a row of head-camera frames.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from vtao_lib.config import load_config
+from vtao_lib.figures.rl import rollout_strip
+from vtao_lib.rl.replay import REPLAY_SEED, episode_line, replay
+from vtao_lib.rl.rollout import rollout_frames
+from vtao_lib.rl.stage_checkpoint import read_state
+from vtao_lib.rl.trained_policy import load_trained_policy
+
+STRIP_FRAMES = 8
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("policy", type=Path, help="a stage's zip written by vtao_lib.rl.curriculum")
+    parser.add_argument("--config", type=Path, default=None, help="the profile it was trained with")
+    parser.add_argument("--variant", default=None, help="default: the stage's state.json")
+    parser.add_argument("--stage", type=int, choices=(1, 2), default=None, help="default: state.json's")
+    parser.add_argument("--encoder", type=Path, default=None, help="a pre-trained method's encoder.pt")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--strip", type=Path, default=None, help="PNG of the first episode's frames")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes: expected a positive number, got {args.episodes}")
+    directory = args.policy.parent.parent if args.policy.parent.name == "checkpoints" else args.policy.parent
+    state = read_state(directory) or {}
+    variant, stage = args.variant or state.get("variant"), args.stage or state.get("stage")
+    if variant is None or stage is None:
+        parser.error(f"{directory} has no state.json naming the method and stage: give --variant and --stage")
+    cfg = load_config(args.config)
+    try:
+        policy = load_trained_policy(args.policy, cfg, variant, args.encoder)
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
+    summaries = replay(policy, cfg, stage, args.episodes)
+    for s in summaries:
+        print(episode_line(s))
+    honest, raw = (np.mean([s[key] for s in summaries]) for key in ("honest_success", "success"))
+    print(f"{variant}, stage {stage}: {len(summaries)} episodes, {honest:.0%} honest, {raw:.0%} raw")
+    if args.strip is not None:
+        frames = rollout_frames(policy, cfg, stage, STRIP_FRAMES, REPLAY_SEED)
+        print(f"frames: {rollout_strip(frames, args.strip)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
