@@ -52,6 +52,16 @@ LAST_STAGE = 2 if CFG.rl.stage2_iterations else 1
 METHOD_PATTERN = "|".join(re.escape(m) for m in RL_METHODS)
 
 
+def stage_files(stage, prefix=""):
+    """Named paths of a curriculum stage's final policy ({method} and {seed} wildcards): its zip and, with
+    rl.normalise, the normaliser saved beside it (the stage after it and the evaluation read both)."""
+    policy = f"{RL_DIR}/{{method}}/{{seed}}/stage{stage}/stage{stage}_final.zip"
+    files = {"policy": policy}
+    if CFG.rl.normalise:
+        files["normaliser"] = policy.removesuffix(".zip") + ".normaliser.pkl"
+    return {prefix + key: path for key, path in files.items()}
+
+
 def encoder_of(method):
     """The encoder a method's policy reads ([] for VTA-Scr, Base and Base+Obj)."""
     return [f"{ART}/pretrain/{method}/encoder.pt"] if get_variant(method).pretrained else []

@@ -5,7 +5,7 @@ rule evaluate:
     """10 (default: 2) deterministic manipulations of every seen and unseen bottle, and the robustness rerun."""
     input:
         encoder=lambda wc: encoder_of(wc.method),
-        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{CFG.evaluation.stage}/stage{CFG.evaluation.stage}_final.zip",
+        **stage_files(CFG.evaluation.stage),
     output:
         csv=f"{RESULTS}/eval/{{method}}/{{seed}}.csv",
         run=f"{RESULTS}/eval/{{method}}/{{seed}}.json",

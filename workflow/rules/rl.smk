@@ -6,7 +6,7 @@ rule rl_stage1:
     input:
         encoder=lambda wc: encoder_of(wc.method),
     output:
-        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage1/stage1_final.zip",
+        **stage_files(1),
     params:
         python=PYTHON,
         config=RESOLVED,
@@ -35,9 +35,9 @@ rule rl_stage2:
     """Curriculum stage 2 (bottle free, stage-2 rewards) from the stage-1 weights."""
     input:
         encoder=lambda wc: encoder_of(wc.method),
-        init=f"{RL_DIR}/{{method}}/{{seed}}/stage1/stage1_final.zip",
+        **stage_files(1, prefix="init_"),
     output:
-        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage2/stage2_final.zip",
+        **stage_files(2),
     params:
         python=PYTHON,
         config=RESOLVED,
@@ -58,7 +58,7 @@ rule rl_stage2:
     shell:
         with_summary(
             "{params.python} -m vtao_lib.rl.curriculum --config {params.config} --variant {wildcards.method:q}"
-            " --seed {wildcards.seed} --stage 2 --out {params.out:q} --init {input.init:q} {params.encoder}"
+            " --seed {wildcards.seed} --stage 2 --out {params.out:q} --init {input.init_policy:q} {params.encoder}"
             " > {log:q} 2>&1"
         )
 
@@ -68,7 +68,7 @@ rule rl_report:
     input:
         nb=BASE / "notebooks/03_rl.ipynb",
         encoder=lambda wc: encoder_of(wc.method),
-        policy=f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip",
+        **stage_files(LAST_STAGE),
     output:
         nb=f"{RESULTS}/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb",
         curves=f"{RESULTS}/figures/rl_{{method}}_{{seed}}_curves.png",
