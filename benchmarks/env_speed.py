@@ -8,7 +8,8 @@ writes it atomically. Every measurement is repeated ``REPEATS`` times and report
 repeats beside it.
 
 * ``env``: control steps/s of one env in this process, random actions in [-1, 1] from a seeded numpy
-  Generator, episodes reset as needed (resets are timed too); without rgb (tactile, joint_pos, joint_vel,
+  Generator, episodes reset as needed (resets are timed too, after one untimed reset on each bottle has
+  paid its one-time costs: the model's compilation, the pre-grasp solve); without rgb (tactile, joint_pos, joint_vel,
   object_state) and with rgb at each of ``RGB_SIZES`` px.
 * ``raw``: the same number of control steps done on the same scene as bare physics substeps
   (``scene.step_physics``: ``p.stepSimulation`` or ``mj_step``), plus one render per step with rgb.
@@ -26,21 +27,31 @@ repeats beside it.
 * ``workers``: stable-baselines3 ``SubprocVecEnv`` with 2 workers against ``DummyVecEnv`` with 1 (no rgb),
   total env steps/s of each and their ratio. The ratio is bounded by the free cores of the machine.
 
-Usage: ``python benchmarks/env_speed.py [--config config/default.yaml] [--steps 600] [--out FILE]``.
+* ``baseline`` (with ``--baseline DIR``, a checkout of the commit before, e.g. ``git worktree add DIR
+  HEAD~1``): the MuJoCo single-process cases measured first on that checkout's ``vtao_lib`` by this script
+  in a subprocess, and ``speedup_over_baseline`` = env steps/s now / then, per case (targets: >= 1.35
+  without rgb, >= 1.2 at 96 px; ``overhead_vs_actuated`` without rgb <= 30 %).
+
+Usage: ``python benchmarks/env_speed.py [--config config/default.yaml] [--steps 600] [--baseline DIR]
+[--out FILE]``.
 """
 
 from __future__ import annotations
 
+import argparse
 import functools
 import importlib.metadata
+import json
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
-from bench_common import check_target, counted_main
+from bench_common import check_target, emit_json, stdout_for_json_only
 
 REPEATS = 3
 RGB_SIZES = (64, 96, 224)
@@ -60,6 +71,10 @@ TARGETS = {  # backend -> name -> (comparison, threshold)
         "overhead": ("<=", 0.15),
         "two_worker_ratio": (">=", 1.7),
         "no_rgb_over_pybullet": (">=", 3.0),
+        # lean bookkeeping and pairs that can touch: against the commit before, in the same run
+        "overhead_vs_actuated_no_rgb": ("<=", 0.30),
+        "speedup_no_rgb": (">=", 1.35),
+        "speedup_rgb_96": (">=", 1.2),
     },
 }
 
@@ -134,6 +149,8 @@ def single_process(config_path: str, backend: str, steps: int) -> dict:
     out = {}
     for name, (keys, size) in cases.items():
         env = make_env(config_path, backend, keys, size)
+        for bottle in env.bottle_ids:  # each bottle's one-time costs (model, pre-grasp) before the clock
+            env.reset(seed=SEED, options={"bottle": bottle})
         m: dict[str, list[float]] = {k: [] for k in ("env", "cpu", "raw", "act", "overhead", "over_act")}
         for r in range(REPEATS):
             actions = random_actions(steps, SEED + r)
@@ -251,6 +268,13 @@ def backend_targets(backend: str, result: dict, pybullet: dict | None) -> dict:
         },
         "two_worker_ratio": check_target(targets, "two_worker_ratio", result["workers"]["ratio"]["median"]),
     }
+    if backend == "mujoco":
+        checks["overhead_vs_actuated_no_rgb"] = check_target(
+            targets, "overhead_vs_actuated_no_rgb", single["no_rgb"]["overhead_vs_actuated"]["median"]
+        )
+        for name, ratio in result.get("speedup_over_baseline", {}).items():
+            if f"speedup_{name}" in targets:
+                checks[f"speedup_{name}"] = check_target(targets, f"speedup_{name}", ratio)
     if pybullet is not None:
         ratio = (
             single["no_rgb"]["env_steps_per_s"]["median"]
@@ -260,13 +284,42 @@ def backend_targets(backend: str, result: dict, pybullet: dict | None) -> dict:
     return checks
 
 
-def run(config_path: str, steps: int) -> dict:
+def baseline_single_process(baseline: Path, config_path: str, backend: str, steps: int) -> dict:
+    """``single_process`` of ``backend`` measured on another checkout's ``vtao_lib`` (``baseline``, e.g. a
+    worktree of the commit before), by this script in a subprocess with that checkout first on its path and
+    as its working directory: a relative ``config_path`` is that checkout's own profile of the name."""
+    command = [sys.executable, str(Path(__file__).resolve()), "--config", config_path, "--steps", str(steps)]
+    command += ["--single-only", backend]
+    env = {**os.environ, "PYTHONPATH": str(baseline.resolve())}
+    done = subprocess.run(command, cwd=baseline, env=env, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"the baseline at {baseline} failed:\n{done.stderr[-2000:]}")
+    return json.loads(done.stdout)
+
+
+def baseline_commit(baseline: Path) -> str:
+    done = subprocess.run(["git", "-C", str(baseline), "rev-parse", "HEAD"], capture_output=True, text=True)
+    return done.stdout.strip() or f"unknown (git: {done.stderr.strip()})"
+
+
+def run(config_path: str, steps: int, baseline: Path | None = None) -> dict:
     from vtao_lib.config import load_config
 
     cfg = load_config(config_path)
     started = time.perf_counter()
     machine = machine_info()
+    before = None
+    if baseline is not None:  # first, so that both runs see the machine as quiet as it is at the start
+        before = baseline_single_process(baseline, config_path, "mujoco", steps)
     results = {backend: measure_backend(config_path, backend, steps) for backend in BACKENDS}
+    if before is not None:
+        now = results["mujoco"]["single_process"]
+        results["mujoco"]["baseline"] = {"checkout": str(baseline), "commit": baseline_commit(baseline)}
+        results["mujoco"]["baseline"]["single_process"] = before
+        results["mujoco"]["speedup_over_baseline"] = {
+            name: round(now[name]["env_steps_per_s"]["median"] / before[name]["env_steps_per_s"]["median"], 3)
+            for name in now
+        }
     targets = {
         backend: backend_targets(
             backend, results[backend], None if backend == "pybullet" else results["pybullet"]
@@ -300,7 +353,26 @@ def run(config_path: str, steps: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return counted_main(__doc__, run, "steps", 600, "control steps per measurement", argv)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default="config/default.yaml", help="YAML profile (default: %(default)s)")
+    parser.add_argument("--steps", type=int, default=600, help="control steps per measurement")
+    parser.add_argument("--out", type=Path, default=None, help="also write the JSON here (atomically)")
+    parser.add_argument(
+        "--baseline", type=Path, default=None, help="a checkout of the commit before (git worktree add)"
+    )
+    parser.add_argument("--single-only", choices=BACKENDS, default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.steps < 1:
+        parser.error(f"--steps: expected a positive number, got {args.steps}")
+    if args.baseline is not None and not (args.baseline / "vtao_lib").is_dir():
+        parser.error(f"--baseline: {args.baseline} holds no vtao_lib/ (expected a checkout of the project)")
+    with stdout_for_json_only():
+        if args.single_only:
+            result = single_process(args.config, args.single_only, args.steps)
+        else:
+            result = run(args.config, args.steps, args.baseline)
+    emit_json(result, args.out)
+    return 0
 
 
 if __name__ == "__main__":

@@ -221,6 +221,7 @@ evaluation:                    # the paper: 10 manipulations per bottle of the s
   robustness_episodes_per_bottle: 1
   robustness_substeps_factor: 2
   stage: 2
+  workers: 2                   # processes per evaluation job (the job takes both cores; README "Evaluation")
 
 # Methods the workflow trains and evaluates; rerun one ablation with e.g.
 #   snakemake --cores 2 --config variants='[VTAO,v5]' seeds='[0]'

@@ -10,6 +10,7 @@ import mujoco
 import numpy as np
 import pybullet as p
 import pytest
+import reference_bookkeeping as reference
 
 from vtao_lib.assets.bottles import load_bottle_from_files, make_bottle_set
 from vtao_lib.assets.hand_model import COUPLED_JOINTS, JOINT_NAMES
@@ -179,7 +180,7 @@ def test_cap_spun_by_a_torque_is_unexplained_and_a_gait_twist_explained(mj_env):
 
 
 def test_contact_normal_force_is_mujocos(mj_env):
-    """The normal force a Contacts record holds is the one mj_contactForce reports for that contact."""
+    """The normal force the substep meter reads is the one mj_contactForce reports for that contact."""
     scene = mj_env.scene
     mj_env.reset(seed=0, options={"bottle": 0})
     press = np.zeros(46)
@@ -187,18 +188,20 @@ def test_contact_normal_force_is_mujocos(mj_env):
     for _ in range(3):
         mj_env.step(press)
     pairs, _ = scene._hand_bottle_pairs()
-    contacts = scene._contacts(moving=False)
-    assert len(contacts) > 0 and contacts.on_cap.any()
+    assert len(pairs) > 0 and scene.geom_on_cap[pairs[:, 2]].any()
+    forces = scene.meter.normal_forces(pairs[:, 0].tolist())
     wrench = np.zeros(6)
     for k, contact_id in enumerate(pairs[:, 0]):
         mujoco.mj_contactForce(scene.m, scene.d, int(contact_id), wrench)
-        assert contacts.normal_force[k] == pytest.approx(wrench[0], rel=1e-9, abs=1e-12)
+        assert forces[k] == pytest.approx(wrench[0], rel=1e-9, abs=1e-12)
 
 
 def test_hand_point_velocity_is_the_rate_of_change_of_its_position(mj_env):
     """A point fixed 1 cm off a finger link's origin, with two of the finger's joints and the left base
     moving: its velocity matches the finite difference of its position over a 1e-6 s step (an earlier
-    version offset mj_objectVelocity's centre-of-mass velocity from the link origin and missed by w x r)."""
+    version offset mj_objectVelocity's centre-of-mass velocity from the link origin and missed by w x r).
+    The velocity of the bookkeeping's reference (``tests/reference_bookkeeping.py``), which the scene's
+    meter matches to the bit (``tests/test_substeps.py``)."""
     scene = mj_env.scene
     mj_env.reset(seed=0, options={"bottle": 0})
     m, d = scene.m, scene.d
@@ -212,7 +215,8 @@ def test_hand_point_velocity_is_the_rate_of_change_of_its_position(mj_env):
     def points() -> np.ndarray:
         return np.stack([d.xpos[b] + d.xmat[b].reshape(3, 3) @ offset for b in bodies])  # [2, 3]
 
-    before, velocity = points(), scene._point_velocities(bodies, points())
+    before = points()
+    velocity = reference.point_velocities(scene, bodies, before)
     dt, qpos = 1e-6, d.qpos.copy()
     mujoco.mj_integratePos(m, d.qpos, d.qvel, dt)
     mujoco.mj_kinematics(m, d)

@@ -15,6 +15,7 @@ from vtao_lib.sim.rewards import (
     quaternion_angle,
     reward_terms,
     right_terms,
+    rotation_vector,
 )
 
 # The paper's coefficients (Method C), written out here rather than read from a profile.
@@ -227,3 +228,18 @@ def test_reward_terms_stage2():
 def test_reward_terms_rejects_bad_stage(stage):
     with pytest.raises(ValueError, match="stage"):
         reward_terms(stage, _inputs(), PAPER)
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-9, 0.3, 1.5, 3.0, np.pi - 1e-7, np.pi])
+def test_rotation_vector_recovers_axis_and_angle(angle):
+    """A rotation built from a known axis and angle (Rodrigues' formula, written out here) gives back that
+    axis times that angle, the half-turn and the identity included, about axes along and off the frame's."""
+    for axis in ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.3, -0.5, 0.81]):
+        axis = np.array(axis) / np.linalg.norm(axis)
+        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        rot = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+        got = rotation_vector(rot)
+        if angle > np.pi - 1e-6:  # a half-turn about -axis is the same rotation
+            assert np.allclose(got, angle * axis, atol=1e-6) or np.allclose(got, -angle * axis, atol=1e-6)
+        else:
+            np.testing.assert_allclose(got, angle * axis, atol=1e-9)

@@ -367,6 +367,9 @@ class EvaluationConfig:
     robustness_episodes_per_bottle: int = _f(lo=0, doc="manipulations per bottle with substeps scaled")
     robustness_substeps_factor: int = _f(lo=2, hi=8, doc="physics substeps multiplied by this")
     stage: int = _f(lo=1, hi=2, doc="the curriculum stage whose final policy and env are evaluated")
+    workers: int = _f(
+        lo=1, hi=64, doc="processes one method's evaluation runs its episodes on (its job's threads)"
+    )
 
 
 @dataclass(frozen=True)

@@ -333,16 +333,21 @@ def run_epoch(cfg: Config, model, optimizer, splits: dict, epoch: int, device: t
     ]
 
 
-def finish(
-    cfg: Config, model: VTAOModel, statistics, history: list[dict], dataset_path: Path, out: Path
-) -> Path:
-    """Write encoder.pt, then metadata.json (which marks the run as finished); the encoder.pt path."""
+def write_encoder(cfg: Config, model: VTAOModel, statistics, path: Path) -> Path:
+    """``model`` as an encoder file (``models.encoder.load_model`` reads it), written atomically."""
     encoder = {
         "format": ENCODER_FORMAT, "variant": model.variant.name, "pretrain": to_dict(cfg.pretrain),
         "image_size": model.image_size, "statistics": statistics,
         "state_dict": {k: v.cpu() for k, v in model.state_dict().items()},
     }  # fmt: skip
-    write_atomic(out / ENCODER, lambda f: torch.save(encoder, f))
+    return write_atomic(path, lambda f: torch.save(encoder, f))
+
+
+def finish(
+    cfg: Config, model: VTAOModel, statistics, history: list[dict], dataset_path: Path, out: Path
+) -> Path:
+    """Write encoder.pt, then metadata.json (which marks the run as finished); the encoder.pt path."""
+    write_encoder(cfg, model, statistics, out / ENCODER)
     rows = {split: [row for row in history if row["split"] == split] for split in ("train", "valid")}
     metadata = {
         "variant": model.variant.name,

@@ -7,6 +7,7 @@ through the centre of its bottom face (:attr:`Bottle.cap_joint_xyz`).
 from __future__ import annotations
 
 import colorsys
+import hashlib
 import pathlib
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -82,6 +83,20 @@ class Bottle:
         lo = np.minimum(self.body.bounds[0], self.cap.bounds[0])  # (3,)
         hi = np.maximum(self.body.bounds[1], self.cap.bounds[1])  # (3,)
         return _read_only((hi - lo)[[0, 2, 1]])
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """A digest of everything that defines the bottle's shape (dimensions, collision cylinders, both
+        meshes): two bottles with the same fingerprint take the same pre-grasps."""
+        digest = hashlib.sha1(
+            repr(
+                (self.body_radius, self.body_height, self.cap_radius, self.cap_height, self.body_collision)
+            ).encode()
+        )
+        for mesh in (self.body, self.cap):
+            digest.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
+            digest.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
+        return digest.hexdigest()
 
     @cached_property
     def cap_joint_xyz(self) -> np.ndarray:

@@ -14,7 +14,9 @@ trained (``rl/trained_policy.py``: its encoder and normaliser) in the env of its
     python -m vtao_lib.eval.protocol --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
         [--encoder encoder.pt] [--bottles FOLDER]
 
-Beside the CSV, ``<seed>.json`` records the run (profile, commit, time) for the report.
+Beside the CSV, ``<seed>.json`` records the run (profile, commit, time) for the report. The episodes run on
+``evaluation.workers`` processes (a group of one bottle's episodes at a time, the finer-step groups first),
+with the same rows in the same order as on one.
 ``--bottles FOLDER`` evaluates on the user's bottles instead (``assets.bottles.load_bottle_folder``: one
 subfolder of body and cap meshes per bottle), split "user", ids after the procedural set's in name order.
 """
@@ -23,7 +25,10 @@ from __future__ import annotations
 
 import csv
 import json
+import multiprocessing
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +61,89 @@ def run_episode(env, policy: TrainedPolicy, reset_seed: int, bottle: int) -> dic
             return info["episode_summary"]
 
 
+@dataclass(frozen=True)
+class Group:
+    """The episodes of one bottle at one substeps factor: the unit the evaluation's workers share."""
+
+    factor: int
+    split: str
+    bottle: int
+    episodes: int
+
+
+def evaluation_groups(cfg: Config, user_bottles: list[Bottle] | None = None) -> list[Group]:
+    """Every group of the protocol in order: the seen then unseen bottles (or the user's, numbered after
+    the procedural set as the env numbers them) at factor 1, then again at the robustness factor."""
+    ev = cfg.evaluation
+    if user_bottles:
+        first = cfg.bottles.count
+        splits = {"user": list(range(first, first + len(user_bottles)))}
+    else:
+        splits = {"seen": list(cfg.bottles.seen), "unseen": list(cfg.bottles.unseen)}
+    runs = [(1, ev.episodes_per_bottle), (ev.robustness_substeps_factor, ev.robustness_episodes_per_bottle)]
+    return [
+        Group(factor, split, bottle, episodes)
+        for factor, episodes in runs
+        if episodes
+        for split, bottles in splits.items()
+        for bottle in bottles
+    ]
+
+
+class GroupRunner:
+    """One policy and its envs (one per substeps factor, built on first use): plays groups of episodes."""
+
+    def __init__(self, cfg: Config, variant: str, seed: int, policy_path, encoder_path, user_bottles):
+        self.cfg, self.seed, self.user_bottles = cfg, seed, user_bottles
+        self.name = get_variant(variant).name
+        self.policy = load_trained_policy(policy_path, cfg, self.name, encoder_path)
+        self.envs: dict[int, object] = {}
+
+    def env(self, factor: int):
+        if factor not in self.envs:
+            cfg = self.cfg if factor == 1 else with_substeps_scaled(self.cfg, factor)
+            ev, bottles = self.cfg.evaluation, self.cfg.bottles
+            selection = list(self.user_bottles) if self.user_bottles else [*bottles.seen, *bottles.unseen]
+            self.envs[factor] = policy_env(cfg, self.name, ev.stage, bottles=selection)
+        return self.envs[factor]
+
+    def run(self, group: Group) -> tuple[list[dict], str]:
+        """The group's rows of :data:`COLUMNS` and its progress line."""
+        start, env, rows = time.perf_counter(), self.env(group.factor), []
+        for e in range(group.episodes):
+            summary = run_episode(env, self.policy, episode_seed(self.seed, group.bottle, e), group.bottle)
+            rows.append(
+                {
+                    "method": self.name, "seed": self.seed, "bottle": group.bottle, "split": group.split,
+                    "episode": e, "substeps_factor": group.factor, **{k: summary[k] for k in COLUMNS[6:]},
+                }
+            )  # fmt: skip
+        wins = sum(r["honest_success"] for r in rows)
+        line = (
+            f"{self.name} seed {self.seed} x{group.factor} substeps, bottle {group.bottle} ({group.split}): "
+            f"{wins}/{group.episodes} honest successes, {time.perf_counter() - start:.1f} s"
+        )
+        return rows, line
+
+    def close(self) -> None:
+        for env in self.envs.values():
+            env.close()
+        self.envs.clear()
+
+
+_WORKER: GroupRunner | None = None  # the runner of an evaluation worker process
+
+
+def _start_worker(*runner_args) -> None:
+    global _WORKER
+    torch.set_num_threads(1)  # one core a worker
+    _WORKER = GroupRunner(*runner_args)
+
+
+def _run_in_worker(group: Group) -> tuple[list[dict], str]:
+    return _WORKER.run(group)
+
+
 def evaluate_policy(
     cfg: Config,
     variant: str,
@@ -66,45 +154,31 @@ def evaluate_policy(
     user_bottles: list[Bottle] | None = None,
 ) -> list[dict]:
     """Every evaluation episode of one trained policy, as rows of :data:`COLUMNS` (on ``user_bottles``
-    instead of the seen and unseen sets when given)."""
-    name = get_variant(variant).name
-    policy = load_trained_policy(policy_path, cfg, name, encoder_path)
-    ev = cfg.evaluation
-    runs = [(1, ev.episodes_per_bottle), (ev.robustness_substeps_factor, ev.robustness_episodes_per_bottle)]
-    selection = list(user_bottles) if user_bottles else [*cfg.bottles.seen, *cfg.bottles.unseen]
-    rows = []
-    for factor, episodes in runs:
-        if episodes == 0:
-            continue
-        env_cfg = cfg if factor == 1 else with_substeps_scaled(cfg, factor)
-        env = policy_env(env_cfg, name, ev.stage, bottles=selection)
-        # The env numbers user bottles after the procedural set: their split is the ids it gives them.
-        splits = (
-            {"user": env.unwrapped.bottle_ids}
-            if user_bottles
-            else {"seen": cfg.bottles.seen, "unseen": cfg.bottles.unseen}
-        )
+    instead of the seen and unseen sets when given), in :func:`evaluation_groups` order whatever the
+    number of ``evaluation.workers``: each episode's start and actions depend on its seed alone."""
+    groups = evaluation_groups(cfg, user_bottles)
+    runner_args = (cfg, variant, seed, policy_path, encoder_path, user_bottles)
+    workers = min(cfg.evaluation.workers, len(groups))
+    if workers <= 1:
+        runner, results = GroupRunner(*runner_args), []
         try:
-            for split, bottles in splits.items():
-                for bottle in bottles:
-                    start = time.perf_counter()
-                    for e in range(episodes):
-                        summary = run_episode(env, policy, episode_seed(seed, bottle, e), bottle)
-                        rows.append(
-                            {
-                                "method": name, "seed": seed, "bottle": bottle, "split": split, "episode": e,
-                                "substeps_factor": factor,
-                                **{k: summary[k] for k in COLUMNS[6:]},
-                            }
-                        )  # fmt: skip
-                    wins = sum(r["honest_success"] for r in rows[-episodes:])
-                    log(
-                        f"{name} seed {seed} x{factor} substeps, bottle {bottle} ({split}): "
-                        f"{wins}/{episodes} honest successes, {time.perf_counter() - start:.1f} s"
-                    )
+            for group in groups:
+                results.append(runner.run(group))
+                log(results[-1][1])
         finally:
-            env.close()
-    return rows
+            runner.close()
+        return [row for rows, _ in results for row in rows]
+    # The costliest groups first (a finer step costs its factor), each to the first free worker.
+    order = sorted(range(len(groups)), key=lambda i: -groups[i].factor * groups[i].episodes)
+    context = multiprocessing.get_context("spawn")  # a fresh process: no inherited threads or GL context
+    with ProcessPoolExecutor(workers, context, initializer=_start_worker, initargs=runner_args) as pool:
+        futures = {pool.submit(_run_in_worker, groups[i]): i for i in order}
+        done: dict[int, list[dict]] = {}
+        for future in as_completed(futures):
+            rows, line = future.result()
+            done[futures[future]] = rows
+            log(line)
+    return [row for i in range(len(groups)) for row in done[i]]
 
 
 def run_record(path: str | Path) -> Path:

@@ -8,6 +8,7 @@ and intrinsics.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -28,12 +29,19 @@ class HeadCamera:
     fov_deg: float = FOV_DEG
 
     def rotation(self) -> np.ndarray:
-        """[3, 3] camera-to-world rotation; columns are the camera's x (right), y (down), z (forward)."""
+        """[3, 3] camera-to-world rotation; columns are the camera's x (right), y (down), z (forward).
+        Computed once (the pose is frozen) and read-only; the env reads it every control step."""
+        return self._rotation
+
+    @cached_property
+    def _rotation(self) -> np.ndarray:
         forward = (self.target - self.eye) / np.linalg.norm(self.target - self.eye)
         right = np.cross(forward, self.up)
         right /= np.linalg.norm(right)
         down = np.cross(forward, right)
-        return np.stack([right, down, forward], axis=1)
+        rotation = np.stack([right, down, forward], axis=1)
+        rotation.flags.writeable = False
+        return rotation
 
     def world_to_camera(self, points: np.ndarray) -> np.ndarray:
         """points: [..., 3] world -> [..., 3] camera frame."""

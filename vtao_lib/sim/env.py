@@ -29,7 +29,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from scipy.spatial.transform import Rotation
 
 from vtao_lib.assets.bottles import Bottle, load_bottle_folder, make_bottle_set, select_bottles
 from vtao_lib.assets.hand_model import JOINT_LIMITS, TACTILE_SENSORS
@@ -37,7 +36,7 @@ from vtao_lib.config import Config, load_config
 from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty, honest_success
-from vtao_lib.sim.rewards import RewardInputs, axis_tilt, quaternion_angle, reward_terms
+from vtao_lib.sim.rewards import RewardInputs, axis_tilt, quaternion_angle, reward_terms, rotation_vector
 from vtao_lib.sim.targets import smoothed_action
 
 OBS_KEYS = (
@@ -190,7 +189,7 @@ class BimanualBottleCapEnv(gym.Env):
     def _quantities(self, v_c: float, c_flag: bool, q_right: np.ndarray) -> RewardInputs:
         scene, bottle = self.scene, self.scene.bottle
         pos, orn = scene.bottle_pose()
-        rot = Rotation.from_quat(orn).as_matrix()
+        rot = scene.bottle_frame()[1]  # [3, 3]
         palm = scene.left.palm_centre()
         # d_h2b: palm to the nearest point of the body's axis segment (bottom to top of the body).
         along = float(np.clip((palm - pos) @ rot[:, 2], 0.0, bottle.body_height))
@@ -301,9 +300,8 @@ class BimanualBottleCapEnv(gym.Env):
 
     def _object_state(self) -> np.ndarray:
         """O [9]: bottle position and rotation vector in the camera frame, then width, height, depth."""
-        pos, orn = self.scene.bottle_pose()
-        cam_rot = self.camera.rotation()
-        rotvec = Rotation.from_matrix(cam_rot.T @ Rotation.from_quat(orn).as_matrix()).as_rotvec()
+        pos, rot = self.scene.bottle_frame()
+        rotvec = rotation_vector(self.camera.rotation().T @ rot)
         return np.concatenate([self.camera.world_to_camera(pos), rotvec, self.scene.bottle.size]).astype(
             np.float32
         )

@@ -33,33 +33,35 @@ def axial_speed(
     Returns [N] rad/s, positive counter-clockwise about ``axis``. A point on the axis gives 0. A loop over
     the points: a substep has 1 to 4 touching points, where numpy's per-call overhead is most of the cost.
     """
-    (ax, ay, az), (ox, oy, oz) = np.asarray(axis).tolist(), np.asarray(axis_point).tolist()
-    out = []
+    axis, origin = tuple(np.asarray(axis).tolist()), tuple(np.asarray(axis_point).tolist())
     rows = zip(np.asarray(points).tolist(), np.asarray(velocities).tolist(), strict=True)
-    for (px, py, pz), (vx, vy, vz) in rows:
-        rx, ry, rz = px - ox, py - oy, pz - oz
-        along = rx * ax + ry * ay + rz * az
-        rx, ry, rz = rx - along * ax, ry - along * ay, rz - along * az  # perpendicular to the axis
-        r2 = rx * rx + ry * ry + rz * rz
-        # axis . (r x v): v . (axis x r), the speed of the point around the axis times |r|
-        turning = ax * (ry * vz - rz * vy) + ay * (rz * vx - rx * vz) + az * (rx * vy - ry * vx)
-        out.append(0.0 if r2 <= 1e-10 else turning / r2)
-    return np.array(out)
+    return np.array([point_axial_speed(point, velocity, origin, axis) for point, velocity in rows])
 
 
-def rotation_explained(
-    d_theta: float, cap_speed: float, contact_speeds: np.ndarray, tolerance: float
-) -> bool:
+def point_axial_speed(point, velocity, axis_point, axis) -> float:
+    """Angular speed (rad/s) about ``axis`` (unit, through ``axis_point``) of one point moving at
+    ``velocity``; 3 floats each, world frame. 0 on the axis."""
+    (ax, ay, az), (ox, oy, oz) = axis, axis_point
+    (px, py, pz), (vx, vy, vz) = point, velocity
+    rx, ry, rz = px - ox, py - oy, pz - oz
+    along = rx * ax + ry * ay + rz * az
+    rx, ry, rz = rx - along * ax, ry - along * ay, rz - along * az  # perpendicular to the axis
+    r2 = rx * rx + ry * ry + rz * rz
+    # axis . (r x v): v . (axis x r), the speed of the point around the axis times |r|
+    turning = ax * (ry * vz - rz * vy) + ay * (rz * vx - rx * vz) + az * (rx * vy - ry * vx)
+    return 0.0 if r2 <= 1e-10 else turning / r2
+
+
+def rotation_explained(d_theta: float, cap_speed: float, contact_speeds, tolerance: float) -> bool:
     """True when a touching hand point keeps up with the cap in the direction it turned.
 
     d_theta: rad the cap turned this substep; cap_speed: its angular speed about its axis (rad/s);
-    contact_speeds: [N] angular speeds of the touching hand points about the same axis (rad/s).
+    contact_speeds: [N] angular speeds of the touching hand points about the same axis (rad/s; an array or
+    a list of floats).
     """
-    if contact_speeds.size == 0:
-        return False
     if d_theta >= 0.0:
-        return bool(np.any(contact_speeds >= cap_speed - tolerance))
-    return bool(np.any(contact_speeds <= cap_speed + tolerance))
+        return any(speed >= cap_speed - tolerance for speed in contact_speeds)
+    return any(speed <= cap_speed + tolerance for speed in contact_speeds)
 
 
 @dataclass

@@ -176,11 +176,27 @@ def pinch_pose(home: np.ndarray, base: np.ndarray, targets: np.ndarray) -> np.nd
 RIGHT_PREGRASPS = {"fingertips": solve_right_pregrasp, "pinch": solve_right_pinch}
 
 
+_POSES: dict[tuple[str, str, str], tuple] = {}  # (bottle fingerprint, side, kind) -> the solved pose
+
+
+def _solved_once(side: str, kind: str, bottle: Bottle, solve) -> tuple:
+    """``solve()``'s pose, computed once per process for a bottle's shape: every scene of a process (both
+    stages, the substeps-scaled envs, the renderer's copy) shares it. Read-only arrays."""
+    key = (bottle.fingerprint, side, kind)
+    if key not in _POSES:
+        pose = tuple(None if x is None else np.array(x) for x in solve())
+        for x in pose:
+            if x is not None:
+                x.flags.writeable = False
+        _POSES[key] = pose
+    return _POSES[key]
+
+
 def right_pregrasp(bottle: Bottle, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """The right pre-grasp of ``kind`` (``env.right_pregrasp``): joint angles [24], forearm position [3]."""
     if kind not in RIGHT_PREGRASPS:
         raise ValueError(f"env.right_pregrasp: expected one of {sorted(RIGHT_PREGRASPS)}, got {kind!r}")
-    return RIGHT_PREGRASPS[kind](bottle)
+    return _solved_once("right", kind, bottle, lambda: RIGHT_PREGRASPS[kind](bottle))
 
 
 def left_pregrasp(bottle: Bottle, kind: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -191,5 +207,5 @@ def left_pregrasp(bottle: Bottle, kind: str) -> tuple[np.ndarray, np.ndarray | N
     if kind == "wrap":
         from vtao_lib.sim.left_wrap import solve_left_wrap  # left_wrap builds on this module's constants
 
-        return solve_left_wrap(bottle)
+        return _solved_once("left", kind, bottle, lambda: solve_left_wrap(bottle))
     raise ValueError(f"env.left_pregrasp: expected one of ['palm', 'wrap'], got {kind!r}")

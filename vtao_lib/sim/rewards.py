@@ -93,3 +93,29 @@ def axis_tilt(q_bot: np.ndarray, q_ini: np.ndarray) -> float:
         return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
     return math.acos(min(max(float(axis(q_bot) @ axis(q_ini)), -1.0), 1.0))
+
+
+def rotation_vector(rot: np.ndarray) -> np.ndarray:
+    """[3] the rotation vector (axis times angle in [0, pi], rad) of a rotation matrix [3, 3], through its
+    unit quaternion (Shepperd's method: the largest of w, x, y, z is computed first, so every rotation is
+    exact, the half-turns included). Plain floats: the env calls it every control step, where scipy's
+    ``Rotation`` costs a hundred times more."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(rot, dtype=np.float64).tolist()
+    trace = m00 + m11 + m22
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        w, x, y, z = 0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
+        w, x, y, z = (m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s
+    elif m11 > m22:
+        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
+        w, x, y, z = (m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
+        w, x, y, z = (m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s
+    if w < 0.0:  # the same rotation with its angle in [0, pi]
+        w, x, y, z = -w, -x, -y, -z
+    norm = math.sqrt(x * x + y * y + z * z)
+    scale = 2.0 if norm < 1e-12 else 2.0 * math.atan2(norm, w) / norm  # sin(a/2) ~ a/2 near the identity
+    return np.array([scale * x, scale * y, scale * z])

@@ -21,9 +21,9 @@ rule evaluate:
         f"logs/evaluate_{PROFILE}_{{method}}_{{seed}}.log",
     benchmark:
         f"{RESULTS}/runs/evaluate_{PROFILE}_{{method}}_{{seed}}.tsv"
-    threads: 1
+    threads: CFG.evaluation.workers
     resources:
-        mem_mb=4000,
+        mem_mb=3000 * CFG.evaluation.workers,
         runtime=120,
     shell:
         with_summary(

@@ -14,8 +14,13 @@ Motors: a position actuator of gain ``position_kp`` limited to the motor force, 
 ``motor_damping x force / finger_max_speed``: a motor at full force moves its joint at most
 ``finger_max_speed`` (a real motor's back-EMF), the analogue of PyBullet's motor speed limit.
 
-Collision groups: a hand never collides with itself (as ``hand_self_collision: false``), the two hands
-collide with each other and with the table, bottle and cap.
+Collision pairs: only those that can touch reach the narrow phase (each exclusion says why it cannot).
+A hand never collides with itself (as ``hand_self_collision: false``); the two hands collide with each other
+and with the bottle and cap; the bottle stands on the table's box; the hands meet the table as its top face,
+a plane (the box's bounding sphere covered every hand geom, so 47 hand-table pairs went to the narrow phase
+every substep), the right hand only when its reach from its fixed root can come down to the table top
+(``right_reaches_table``); the cap never collides with its own body (``spec.add_exclude`` in stage 1,
+MuJoCo's parent-child filter in stage 2).
 """
 
 from __future__ import annotations
@@ -40,8 +45,12 @@ from vtao_lib.sim.backend import TABLE_HALF_EXTENTS
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.hand_geometry import FINGER_LINKS
 
-CONTYPE = {"right": 1, "left": 2, "object": 4}  # collision bits: hands never collide with themselves
-CONAFFINITY = {"right": 2, "left": 0, "object": 7}
+# Collision bits: two geoms collide when one's contype meets the other's conaffinity. Hands never collide
+# with themselves. The table is two geoms: its box for the bottle, its top face as a plane for the hands
+# (the right hand's only when it can reach it, "table_top_right").
+CONTYPE = {"right": 1, "left": 2, "object": 4, "table": 16, "table_top": 8, "table_top_right": 8}
+CONAFFINITY = {"right": 2, "left": 0, "object": 7, "table": 4, "table_top": 2, "table_top_right": 1 | 2}
+TABLE_CLEARANCE = 0.01  # m the right hand's reach bound must stay above the table top for the exclusion
 HAND_RGBA = (0.72, 0.72, 0.76, 1.0)
 TABLE_RGBA = (0.55, 0.45, 0.35, 1.0)
 BASE_SATURATION = (0.005, 0.02)  # m and rad off target at which the base motors reach their force limit
@@ -62,8 +71,39 @@ def camera_quat(camera: HeadCamera) -> np.ndarray:
     return np.array([w, x, y, z])
 
 
-def build_model(cfg: EnvConfig, stage: int, bottle: Bottle) -> mujoco.MjModel:
-    """The compiled scene of one bottle; hands first, so their addresses are those of every bottle."""
+def hand_reach(side: str) -> float:
+    """An upper bound (m) of how far any point of a hand's geoms can be from its root link's origin, at any
+    joint angles: along each link's chain the joint offsets add up, then the farthest point of its shapes."""
+    links = hand_links(side)
+    chain = {links[0].name: 0.0}
+    reach = 0.0
+    for link in links:
+        if link.parent is not None:
+            chain[link.name] = chain[link.parent] + float(np.linalg.norm(link.pos))
+        for shape in link.shapes:
+            reach = max(reach, chain[link.name] + float(np.linalg.norm(shape.pos)) + _shape_radius(shape))
+    return reach
+
+
+def _shape_radius(shape) -> float:
+    """Radius (m) of the smallest sphere about a shape's centre that holds it."""
+    if shape.kind == "box":
+        return float(np.linalg.norm(shape.size))
+    if shape.kind in ("capsule", "cylinder"):
+        radius, half_length = shape.size
+        return half_length + radius if shape.kind == "capsule" else float(np.hypot(radius, half_length))
+    return float(shape.size[0])  # sphere
+
+
+def right_reaches_table(right_root: np.ndarray) -> bool:
+    """Whether any right-hand geom could touch the table top (z = 0) from the root at ``right_root`` [3]
+    (world, m; the forearm is fixed there for the episode), within ``TABLE_CLEARANCE``."""
+    return float(right_root[2]) - hand_reach("right") <= TABLE_CLEARANCE
+
+
+def build_model(cfg: EnvConfig, stage: int, bottle: Bottle, right_root: np.ndarray) -> mujoco.MjModel:
+    """The compiled scene of one bottle with the right forearm fixed at ``right_root`` [3] (world, m; the
+    pre-grasp's); hands first, so their addresses are those of every bottle."""
     spec = mujoco.MjSpec()
     spec.modelname = f"bottle_cap_{bottle.name}"
     spec.compiler.degree = False  # joint ranges in rad, as in the parameter table
@@ -78,17 +118,26 @@ def build_model(cfg: EnvConfig, stage: int, bottle: Bottle) -> mujoco.MjModel:
     )
     camera = HeadCamera()
     world.add_camera(name="head", pos=camera.eye, quat=camera_quat(camera), fovy=camera.fov_deg)
-    world.add_geom(
+    world.add_geom(  # the bottle stands on it
         name="table",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=TABLE_HALF_EXTENTS,
         pos=[0.0, 0.0, -TABLE_HALF_EXTENTS[2]],
         rgba=TABLE_RGBA,
-        **_surface(cfg, "object"),
+        **_surface(cfg, "table"),
+    )
+    world.add_geom(  # its top face for the hands, unbounded (an episode ends before anything leaves the box)
+        name="table_top",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[TABLE_HALF_EXTENTS[0], TABLE_HALF_EXTENTS[1], 0.05],
+        group=3,
+        **_surface(cfg, "table_top_right" if right_reaches_table(right_root) else "table_top"),
     )
     _add_hand(spec, cfg, "right", floating_base=False)
     _add_hand(spec, cfg, "left", floating_base=True)
     _add_bottle(spec, cfg, stage, bottle)
+    if stage == 1:  # welded to the world, the body escapes MuJoCo's parent-child filter: the cap turns on its
+        spec.add_exclude(bodyname1="bottle", bodyname2="cap")  # hinge, the thread is the joint's friction
     return spec.compile()
 
 
@@ -101,12 +150,13 @@ def _options(spec: mujoco.MjSpec, cfg: EnvConfig) -> None:
     opt.iterations = mj.solver_iterations
     opt.noslip_iterations = mj.noslip_iterations
     opt.gravity = [0.0, 0.0, -9.81]
+    opt.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE  # the hands' 55-61 dofs in separate chains
 
 
 def _surface(cfg: EnvConfig, group: str) -> dict:
     """Contact attributes of a geom of ``group`` ("right", "left" or "object")."""
     mj = cfg.mujoco
-    hand = group != "object"
+    hand = group in ("right", "left")
     return {
         "contype": CONTYPE[group],
         "conaffinity": CONAFFINITY[group],

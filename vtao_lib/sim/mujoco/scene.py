@@ -3,9 +3,8 @@
 One compiled model per bottle (``model.build_model``, cached), one ``MjData`` each. Control: the same
 targets as PyBullet (``sim/targets.py``) become the position actuators' controls, then
 ``mujoco.physics_hz / control_hz`` substeps of ``mj_step`` run. Each substep the hand-bottle contacts are read
-from ``data.contact`` (normal force from the constraint force, penetration from the contact distance, the
-touching hand point's velocity from its link's ``data.cvel``) and judged by the engine-free
-``contacts.measure_substep``, as on PyBullet.
+from ``data.contact`` and recorded by ``substeps.SubstepMeter`` (what the engine-free
+``contacts.measure_substep`` records on PyBullet, in one pass over the contacts).
 """
 
 from __future__ import annotations
@@ -30,17 +29,11 @@ from vtao_lib.assets.hand_model import (
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.backend import SceneBase, StepMeasurement
 from vtao_lib.sim.camera import HeadCamera
-from vtao_lib.sim.contacts import (
-    NO_CONTACTS,
-    SIDES,
-    Contacts,
-    measure_substep,
-    new_link_forces,
-    rigid_point_velocity,
-)
+from vtao_lib.sim.contacts import SIDES, new_link_forces
 from vtao_lib.sim.hand_geometry import PALM_CENTRE_LOCAL
 from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.mujoco.model import build_model
+from vtao_lib.sim.mujoco.substeps import SubstepMeter
 from vtao_lib.sim.mujoco.tiny_renderer import TinyRendererMirror
 from vtao_lib.sim.pregrasp import (
     LEFT_HAND_ROTATION,
@@ -51,7 +44,6 @@ from vtao_lib.sim.targets import ACTUATED, next_base_targets, next_joint_targets
 
 PART_NONE, PART_BODY, PART_CAP = 0, 1, 2
 _NO_PAIRS, _NO_DISTANCES = np.zeros((0, 3), int), np.zeros(0)
-NOT_KICKED = np.zeros(2, bool)
 UNRENDERED = [
     getattr(mujoco.mjtRndFlag, f"mjRND_{name}") for name in ("SHADOW", "REFLECTION", "SKYBOX", "FOG", "HAZE")
 ]
@@ -151,6 +143,7 @@ class MujocoScene(SceneBase):
         self.right, self.left = MujocoHand(self, "right"), MujocoHand(self, "left")
         self.bottle_index: int | None = None
         self._models: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
+        self._meters: dict[int, SubstepMeter] = {}
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (bottle, size) -> renderer
         self._mirror: TinyRendererMirror | None = None
         self.cap_angle = 0.0
@@ -160,10 +153,10 @@ class MujocoScene(SceneBase):
         """Switch to bottle ``index`` of the set (its model is compiled once and kept)."""
         if index == self.bottle_index:
             return
-        if index not in self._models:
-            m = build_model(self.cfg, self.stage, self.bottles[index])
-            self._models[index] = (m, mujoco.MjData(m))
         self._solve_pregrasps(index)
+        if index not in self._models:
+            m = build_model(self.cfg, self.stage, self.bottles[index], self._right_pregrasp[index][1])
+            self._models[index] = (m, mujoco.MjData(m))
         self.m, self.d = self._models[index]
         self.bottle_index, self.bottle = index, self.bottles[index]
         for hand in (self.right, self.left):
@@ -177,7 +170,6 @@ class MujocoScene(SceneBase):
         self.geom_link = np.full(m.ngeom, -1)  # index into LINK_NAMES (hands), else -1
         self.geom_part = np.full(m.ngeom, PART_NONE)
         self.geom_body = m.geom_bodyid.copy()
-        self.body_root = m.body_rootid.copy()  # [nbody] the root body of each body's kinematic tree
         bottle, cap = m.body("bottle").id, m.body("cap").id
         names = {
             SIDE_PREFIX[side] + link: (k + 1, i)
@@ -196,13 +188,16 @@ class MujocoScene(SceneBase):
         self.geom_on_cap = self.geom_part == PART_CAP  # [ngeom] bool
         # Python lists: a substep has a handful of contacts, and a loop over them beats numpy's call overhead
         self._is_hand, self._is_part = (self.geom_side > 0).tolist(), (self.geom_part > 0).tolist()
-        self._side = self.geom_side.tolist()  # Python ints: read per contact, every substep
-        self.hand_dadr = np.stack([self.right.dadr, self.left.dadr])  # [2, 24]
         self.cap_qadr = m.joint("cap_joint").qposadr[0]
         self.cap_dadr = m.joint("cap_joint").dofadr[0]
         self.bottle_body = bottle
         self.free_qadr = m.joint("bottle_free").qposadr[0] if self.stage == 2 else -1
         self.free_dadr = m.joint("bottle_free").dofadr[0] if self.stage == 2 else -1
+        if self.bottle_index not in self._meters:  # its pair table is ngeom^2 entries: built once a model
+            self._meters[self.bottle_index] = SubstepMeter(
+                self, self.geom_side, self.geom_link, self.geom_on_cap, self.geom_part > 0
+            )
+        self.meter = self._meters[self.bottle_index]
 
     # ----- reset ---------------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
@@ -256,30 +251,16 @@ class MujocoScene(SceneBase):
         self.left.command(action[20:40], action[40:46])
 
     def step(self) -> StepMeasurement:
-        """Run one control step of physics substeps and measure it."""
-        m, d = self.m, self.d
-        tracker, c_flag, start = HonestyTracker(), False, self.cap_angle
-        link_forces = new_link_forces()
-        before = float(d.qpos[self.cap_qadr])
+        """Run one control step of physics substeps and measure each (``substeps.SubstepMeter``)."""
+        m, d, meter = self.m, self.d, self.meter
+        tracker, link_forces, c_flag = HonestyTracker(), new_link_forces(), False
+        start, qpos, cap = self.cap_angle, d.qpos, self.cap_qadr
+        before = float(qpos[cap])
         for _ in range(self.substeps):
             mujoco.mj_step(m, d)
-            after = float(d.qpos[self.cap_qadr])
+            after = float(qpos[cap])
             d_theta = after - before
-            moving = abs(d_theta) > 1e-9  # the hand velocities, kicks and the axis matter only then
-            kicked = self._kicked() if moving else NOT_KICKED
-            axis_point, axis = self._cap_axis() if moving else (None, None)
-            c_flag |= measure_substep(
-                d_theta,
-                self._cap_speed(),
-                self._contacts(moving),
-                kicked,
-                axis_point,
-                axis,
-                self.cfg.honesty.slip_tolerance,
-                tracker,
-                link_forces,
-            )
-            tracker.record_hand_contact(self._hand_hand_force())
+            c_flag |= meter.measure(d_theta, tracker, link_forces)
             self.cap_angle += d_theta
             before = after
         tracker.record_link_force(float(link_forces.max()) / self.substeps)
@@ -288,34 +269,6 @@ class MujocoScene(SceneBase):
     def step_physics(self, substeps: int) -> None:
         """Bare physics substeps without measurements."""
         mujoco.mj_step(self.m, self.d, nstep=substeps)
-
-    def _cap_axis(self) -> tuple[np.ndarray, np.ndarray]:
-        """A world point on the cap axis [3] and its direction [3], from one read of the bottle frame."""
-        d, body = self.d, self.bottle_body
-        rot = d.xmat[body].reshape(3, 3)
-        return d.xpos[body] + rot @ self.bottle.cap_joint_xyz, rot[:, 2].copy()
-
-    def _cap_speed(self) -> float:
-        """Angular speed of the cap about its axis (the hinge's, plus the free bottle's about its own z)."""
-        speed = float(self.d.qvel[self.cap_dadr])
-        if self.stage == 2:
-            speed += float(self.d.qvel[self.free_dadr + 5])  # free joint: local angular velocity, z last
-        return speed
-
-    def _kicked(self) -> np.ndarray:
-        """[2] bool: a joint of the right / left hand moves faster than its motors can drive it."""
-        return np.abs(self.d.qvel[self.hand_dadr]).max(axis=1) > self.cfg.honesty.max_hand_joint_speed
-
-    def _normal_forces(self, ids: np.ndarray) -> np.ndarray:
-        """[len(ids)] normal force (N) of contacts ``ids``."""
-        d = self.d
-        if self.cfg.mujoco.cone == "elliptic":
-            return d.efc_force[d.contact.efc_address[ids]]  # a copy; the normal row comes first
-        out, wrench = np.zeros(len(ids)), np.zeros(6)
-        for k, i in enumerate(ids):
-            mujoco.mj_contactForce(self.m, d, int(i), wrench)
-            out[k] = wrench[0]
-        return out
 
     def _hand_bottle_pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """[n, 3] (contact id, hand geom, bottle geom) of hand-bottle contacts and their distances [n]."""
@@ -333,47 +286,6 @@ class MujocoScene(SceneBase):
         pairs = np.array(rows)  # [n, 3]
         return pairs, d.contact.dist[pairs[:, 0]]
 
-    def _hand_hand_force(self) -> float:
-        """Summed normal force (N) of this substep's contacts between a right-hand and a left-hand geom."""
-        d, side = self.d, self._side
-        if not d.ncon:
-            return 0.0
-        ids = [k for k, (g1, g2) in enumerate(d.contact.geom.tolist()) if side[g1] * side[g2] == 2]
-        return float(self._normal_forces(np.array(ids, int)).sum()) if ids else 0.0
-
-    def _contacts(self, moving: bool) -> Contacts:
-        """This substep's hand-bottle contacts; hand point velocities only when the cap is ``moving``."""
-        pairs, dist = self._hand_bottle_pairs()
-        if not len(pairs):
-            return NO_CONTACTS
-        ids, hand, part = pairs.T
-        position = self.d.contact.pos[ids]  # [n, 3]
-        on_cap = self.geom_on_cap[part]  # [n]
-        velocity = np.zeros(position.shape)
-        if moving and on_cap.any():
-            velocity[on_cap] = self._point_velocities(self.geom_body[hand[on_cap]], position[on_cap])
-        return Contacts(
-            self.geom_side[hand] - 1,
-            self.geom_link[hand],
-            on_cap,
-            position,
-            velocity,
-            self._normal_forces(ids),
-            np.maximum(-dist, 0.0),
-        )
-
-    def _point_velocities(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """[n, 3] world velocities of ``points`` [n, 3] fixed to ``bodies`` [n], as ``mj_objectVelocity``
-        computes them: ``data.cvel`` holds each body's angular and linear velocity at its tree's centre of
-        mass (world axes), and a point there moves at v + w x r. A Python loop: n is 1 to 4, where numpy's
-        per-call overhead costs ten times the arithmetic."""
-        cvel, com, root, out = self.d.cvel, self.d.subtree_com, self.body_root, []
-        for body, (px, py, pz) in zip(bodies.tolist(), points.tolist(), strict=True):
-            wx, wy, wz, vx, vy, vz = cvel[body].tolist()
-            cx, cy, cz = com[root[body]].tolist()
-            out.append(rigid_point_velocity((vx, vy, vz), (wx, wy, wz), (px - cx, py - cy, pz - cz)))
-        return np.array(out)
-
     def tactile_forces(self, side: str) -> np.ndarray:
         """[20] summed normal force (N) on each of a hand's sensors from contacts with other bodies."""
         d, out = self.d, np.zeros(len(TACTILE_SENSORS))
@@ -387,7 +299,7 @@ class MujocoScene(SceneBase):
             mine = np.flatnonzero((sides[:, k] == code) & (sides[:, 1 - k] != code))
             if not len(mine):
                 continue
-            forces = self._normal_forces(mine)
+            forces = self.meter.normal_forces(mine.tolist())
             for i, force in zip(mine, forces, strict=True):
                 sensor = hand.sensor_of_body.get(self.geom_body[geoms[i, k]])
                 if sensor is not None:
@@ -453,3 +365,4 @@ class MujocoScene(SceneBase):
             renderer.close()
         self._renderers.clear()
         self._models.clear()
+        self._meters.clear()

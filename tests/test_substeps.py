@@ -1,0 +1,95 @@
+"""The lean per-substep bookkeeping of the MuJoCo scene (``sim/mujoco/substeps.py``) records what the
+original one did (``tests/reference_bookkeeping.py``), to the last bit, over episodes of both stages.
+
+Each substep of each episode is recorded twice on the same ``MjData``: by the scene's meter (the code under
+test, inside ``MujocoScene.step``) and by the reference into copies of the tracker and link forces. The
+episodes (the scripted pinch twist with the left wrap's hold, and random actions) are checked to contain
+every case the bookkeeping distinguishes, so that agreement is not agreement on empty substeps.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from collections import Counter
+
+import numpy as np
+import reference_bookkeeping as reference
+
+from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.sim.honesty import HonestyTracker, honest_success
+from vtao_lib.sim.pinch_gait import scripted_actions
+
+KEYS = ("tactile", "joint_pos", "joint_vel")
+
+
+def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) -> tuple[dict, bool]:
+    """Step ``actions`` (after a reset), checking every substep; returns the episode summary and the
+    reference's honest verdict of the same episode."""
+    scene = env.scene
+    lean = scene.meter.measure
+    episode = HonestyTracker()
+    step_tracker = [HonestyTracker()]
+
+    def both(d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray) -> bool:
+        ref_tracker, ref_links = copy.copy(tracker), link_forces.copy()
+        ref_flag = reference.measure_substep(scene, d_theta, ref_tracker, ref_links)
+        flag = lean(d_theta, tracker, link_forces)
+        assert flag == ref_flag
+        assert dataclasses.asdict(tracker) == dataclasses.asdict(ref_tracker)
+        np.testing.assert_array_equal(link_forces, ref_links)
+        step_tracker[0] = tracker
+        pairs, _ = reference.hand_bottle_pairs(scene)
+        on_cap = scene.geom_on_cap[pairs[:, 2]] if len(pairs) else np.zeros(0, bool)
+        moving = abs(d_theta) > 1e-9
+        seen["substeps"] += 1
+        seen["cap contact, turning"] += bool(moving and on_cap.any())
+        seen["body contact"] += bool((~on_cap).any())
+        seen["turning, no contact"] += bool(moving and not len(pairs))
+        seen["hand-hand contact"] += reference.hand_hand_force(scene) > 0.0
+        kicked = moving and on_cap.any() and reference.kicked(scene).any()
+        seen["kicked hand on the turning cap"] += bool(kicked)
+        return flag
+
+    scene.meter.measure = both
+    try:
+        for action in actions:
+            _, _, terminated, truncated, info = env.step(action)
+            reference_step = copy.copy(step_tracker[0])
+            episode.merge(reference_step)
+            if terminated or truncated:
+                break
+    finally:
+        scene.meter.measure = lean
+    h = env.cfg.honesty
+    verdict = honest_success(
+        info["cap_angle"], episode, h.success_angle, h.min_explained_fraction, h.max_penetration,
+        h.max_contact_force,
+    )  # fmt: skip
+    seen["explained substeps"] += int(abs(episode.explained) > 0)
+    seen["unexplained substeps"] += int(abs(episode.unexplained) > 0)
+    return info["episode_summary"], verdict
+
+
+def test_lean_bookkeeping_records_what_the_original_did():
+    seen = Counter()
+    for stage in (1, 2):
+        env = BimanualBottleCapEnv(stage=stage, bottles="seen", obs_keys=KEYS, episode_length=60)
+        rng = np.random.default_rng(stage)
+        try:
+            for bottle, seed in ((0, 11), (4, 12)):
+                env.reset(seed=seed, options={"bottle": bottle})
+                summary, verdict = side_by_side(env, scripted_actions(env), seen)
+                assert summary["honest_success"] == verdict
+                assert summary["cap_angle"] > 1.0  # the twist turned the cap: explained substeps measured
+            for seed in (21, 22):
+                env.reset(seed=seed)
+                summary, verdict = side_by_side(env, rng.uniform(-1.0, 1.0, (60, 46)), seen)
+                assert summary["honest_success"] == verdict
+        finally:
+            env.close()
+    for case in (
+        "cap contact, turning", "body contact", "turning, no contact", "hand-hand contact",
+        "explained substeps", "unexplained substeps", "kicked hand on the turning cap",
+    ):  # fmt: skip
+        assert seen[case] > 0, f"no substep of the case {case!r}: the comparison did not cover it"

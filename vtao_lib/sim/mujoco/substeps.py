@@ -1,0 +1,186 @@
+"""One MuJoCo physics substep measured for the honesty bookkeeping, in one pass over its contacts.
+
+What ``contacts.measure_substep`` records from a :class:`contacts.Contacts` record (the engine-free
+definition, which PyBullet uses), computed here without building one: every contact of ``data.contact`` is
+classified once by a per-model table of geom pairs (hand-bottle, hand-hand or neither); normal forces are
+read as ``efc_force[efc_address]`` (the normal row of an elliptic cone); hand point velocities, the kick
+test and the cap axis are computed only when a contact of a hand not yet known to be kicked has to explain
+a turning cap. The records are the definition's to the last bit (``tests/test_substeps.py`` runs today's
+and the original bookkeeping side by side over recorded episodes of both stages).
+
+Python floats and lists, not numpy: a substep has 0 to 4 hand contacts, and 64 substeps run per control
+step, where numpy's per-call overhead would cost more than the arithmetic.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from vtao_lib.sim.honesty import HonestyTracker
+
+STILL = 1e-9  # rad: a substep turning the cap less than this needs no explanation
+HAND_HAND = "hand-hand"
+
+
+class SubstepMeter:
+    """The contact tables of one compiled model and the per-substep measurement on its ``MjData``.
+
+    ``geom_side`` [ngeom] (0 none, 1 right, 2 left), ``geom_link`` [ngeom] (index into ``LINK_NAMES``),
+    ``geom_on_cap`` [ngeom] and ``geom_on_bottle`` [ngeom] (bool: cap, or body or cap) describe the geoms.
+    """
+
+    def __init__(self, scene, geom_side, geom_link, geom_on_cap, geom_on_bottle):
+        m, d = scene.m, scene.d
+        self.m, self.d = m, d
+        self.elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        self.slip_tolerance = scene.cfg.honesty.slip_tolerance
+        self.max_joint_speed = scene.cfg.honesty.max_hand_joint_speed
+        self.qvel = d.qvel  # a view of a fixed buffer: valid for the data's lifetime
+        self.cap_dadr = scene.cap_dadr
+        self.spin_dadr = scene.free_dadr + 5 if scene.stage == 2 else -1  # the free bottle's own z spin
+        self.hand_dofs = [_dof_slice(scene.right.dadr), _dof_slice(scene.left.dadr)]
+        self.bottle_body, self.cap_joint_xyz = scene.bottle_body, scene.bottle.cap_joint_xyz
+        self.welded, self._axis = scene.stage == 1, None
+        self.geom_body = m.geom_bodyid.tolist()
+        self.body_root = m.body_rootid.tolist()
+        self.pair = _pair_table(geom_side, geom_link, geom_on_cap, geom_on_bottle)
+
+    def measure(self, d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray) -> bool:
+        """Record the substep just stepped (the cap turned ``d_theta`` rad over it) into ``tracker`` and
+        ``link_forces`` ([2, 25] N, summed per hand and link); returns whether the right hand touched the
+        cap."""
+        d, qvel = self.d, self.qvel
+        cap_speed = float(qvel[self.cap_dadr])  # about its axis: the hinge, plus the free bottle's own spin
+        if self.spin_dadr >= 0:
+            cap_speed += float(qvel[self.spin_dadr])
+        still = abs(d_theta) <= STILL
+        ncon = d.ncon
+        if not ncon:
+            tracker.record(d_theta, still, 0.0, 0.0, cap_speed)
+            tracker.record_hand_contact(0.0)
+            return False
+        contact, pair = d.contact, self.pair
+        touches, between_hands = [], []
+        for k, (g1, g2) in enumerate(contact.geom.tolist()):
+            kind = pair[g1][g2]
+            if kind is HAND_HAND:
+                between_hands.append(k)
+            elif kind is not None:
+                touches.append((k, *kind))
+        address = contact.efc_address.tolist() if self.elliptic else None
+        hand_force = 0.0
+        if between_hands:  # numpy's reduction, as the definition sums them
+            hand_force = float(np.add.reduce(self.normal_forces(between_hands, address)))
+        if not touches:
+            tracker.record(d_theta, still, 0.0, 0.0, cap_speed)
+            tracker.record_hand_contact(hand_force)
+            return False
+        ids = [t[0] for t in touches]
+        forces = self.normal_forces(ids, address)
+        dist = contact.dist.tolist()
+        depth, c_flag, driven = 0.0, False, []
+        for (k, side, link, on_cap, hand_geom), force in zip(touches, forces, strict=True):
+            link_forces[side, link] += force
+            depth = max(depth, max(-dist[k], 0.0))
+            if on_cap:
+                c_flag |= side == 0
+                driven.append((k, side, hand_geom))
+        explained = still or (bool(driven) and self._explained(d_theta, cap_speed, driven))
+        tracker.record(d_theta, explained, depth, max(forces), cap_speed)
+        tracker.record_hand_contact(hand_force)
+        return c_flag
+
+    def normal_forces(self, ids: list[int], address: list[int] | None = None) -> list[float]:
+        """Normal force (N) of each contact of ``ids`` (``address``: this substep's
+        ``contact.efc_address`` as a list, when the caller has read it already)."""
+        d = self.d
+        if self.elliptic:  # the normal row of a contact comes first
+            force = d.efc_force
+            if address is None:
+                address = d.contact.efc_address.tolist()
+            return [float(force[address[k]]) for k in ids]
+        wrench, out = np.zeros(6), []
+        for k in ids:
+            mujoco.mj_contactForce(self.m, d, k, wrench)
+            out.append(float(wrench[0]))
+        return out
+
+    def _explained(self, d_theta: float, cap_speed: float, cap_contacts: list[tuple[int, int, int]]) -> bool:
+        """Whether a cap contact (id, side, hand geom) of an unkicked hand keeps up with the turning cap."""
+        kicked = {}
+        driving = []
+        for k, side, hand_geom in cap_contacts:
+            if side not in kicked:  # a joint faster than the motors can drive it: max |v| > limit
+                speeds = self.qvel[self.hand_dofs[side]].tolist()
+                kicked[side] = max(speeds) > self.max_joint_speed or -min(speeds) > self.max_joint_speed
+            if not kicked[side]:
+                driving.append((k, hand_geom))
+        if not driving:
+            return False
+        (ox, oy, oz), (ax, ay, az) = self._axis if self._axis is not None else self._read_axis()
+        position, cvel, com, tolerance = (
+            self.d.contact.pos,
+            self.d.cvel,
+            self.d.subtree_com,
+            self.slip_tolerance,
+        )
+        bound = cap_speed - tolerance if d_theta >= 0.0 else cap_speed + tolerance
+        for k, hand_geom in driving:
+            # contacts.rigid_point_velocity and honesty.point_axial_speed, written out: the hot loop
+            body = self.geom_body[hand_geom]
+            px, py, pz = position[k].tolist()
+            wx, wy, wz, vx, vy, vz = cvel[body].tolist()
+            cx, cy, cz = com[self.body_root[body]].tolist()
+            rx, ry, rz = px - cx, py - cy, pz - cz
+            vx, vy, vz = vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
+            rx, ry, rz = px - ox, py - oy, pz - oz
+            along = rx * ax + ry * ay + rz * az
+            rx, ry, rz = rx - along * ax, ry - along * ay, rz - along * az
+            r2 = rx * rx + ry * ry + rz * rz
+            turning = ax * (ry * vz - rz * vy) + ay * (rz * vx - rx * vz) + az * (rx * vy - ry * vx)
+            speed = 0.0 if r2 <= 1e-10 else turning / r2
+            if (speed >= bound) if d_theta >= 0.0 else (speed <= bound):  # honesty.rotation_explained
+                return True
+        return False
+
+    def _read_axis(self) -> tuple[tuple, tuple]:
+        """The cap axis as float tuples; kept for the model's lifetime in stage 1, where the bottle is welded
+        to the world (its frame never changes)."""
+        axis_point, axis = self.cap_axis()
+        axis = (tuple(axis_point.tolist()), tuple(axis.tolist()))
+        if self.welded:
+            self._axis = axis
+        return axis
+
+    def cap_axis(self) -> tuple[np.ndarray, np.ndarray]:
+        """A world point on the cap axis [3] and its direction [3], from one read of the bottle frame."""
+        d, body = self.d, self.bottle_body
+        rot = d.xmat[body].reshape(3, 3)
+        return d.xpos[body] + rot @ self.cap_joint_xyz, rot[:, 2].copy()
+
+
+def _dof_slice(dadr: np.ndarray) -> slice:
+    """The hand's degrees of freedom [24] as one slice of ``qvel`` (a hand's joints are one subtree)."""
+    lo, hi = int(dadr.min()), int(dadr.max()) + 1
+    if hi - lo != len(dadr):
+        raise ValueError(f"a hand's joints: expected consecutive dof addresses, got {sorted(dadr.tolist())}")
+    return slice(lo, hi)
+
+
+def _pair_table(geom_side, geom_link, geom_on_cap, geom_on_bottle) -> list[list]:
+    """[ngeom][ngeom] what a contact between two geoms is: ``HAND_HAND``, a hand-bottle touch as (side,
+    link, on_cap, hand geom), or None (a contact the bookkeeping does not read)."""
+    n = len(geom_side)
+    side, link = np.asarray(geom_side).tolist(), np.asarray(geom_link).tolist()
+    on_cap, on_bottle = np.asarray(geom_on_cap).tolist(), np.asarray(geom_on_bottle).tolist()
+    table = [[None] * n for _ in range(n)]
+    for g1 in range(n):
+        for g2 in range(n):
+            if side[g1] and side[g2] and side[g1] != side[g2]:
+                table[g1][g2] = HAND_HAND
+            elif side[g1] and on_bottle[g2]:
+                table[g1][g2] = (side[g1] - 1, link[g1], on_cap[g2], g1)
+            elif on_bottle[g1] and side[g2]:
+                table[g1][g2] = (side[g2] - 1, link[g2], on_cap[g1], g2)
+    return table
