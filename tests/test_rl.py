@@ -484,6 +484,28 @@ def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(
     assert all(np.isfinite(r["cap_angle"]) for r in rows)
 
 
+def test_evaluation_on_two_workers_gives_the_rows_of_one(curriculum_run, encoder_path):
+    """``evaluation.workers`` 2: the same rows in the same order as one process (each episode's start and
+    actions depend on its seed alone), the finer-step groups included."""
+    from vtao_lib.eval.protocol import evaluate_policy
+
+    _, final = curriculum_run
+    cfg = tiny_config()
+    bottles = dataclasses.replace(cfg.bottles, seen=[0, 3], unseen=[11])
+    runs = {}
+    for workers in (1, 2):
+        ev = dataclasses.replace(
+            cfg.evaluation, episodes_per_bottle=2, robustness_episodes_per_bottle=1, workers=workers
+        )
+        job = dataclasses.replace(cfg, bottles=bottles, evaluation=ev)
+        runs[workers] = evaluate_policy(job, "VTAO", 0, final, encoder_path, log=lambda _: None)
+    assert [(r["substeps_factor"], r["bottle"], r["episode"]) for r in runs[1]] == [
+        (1, 0, 0), (1, 0, 1), (1, 3, 0), (1, 3, 1), (1, 11, 0), (1, 11, 1), (2, 0, 0), (2, 3, 0), (2, 11, 0),
+    ]  # fmt: skip
+    assert runs[2] == runs[1]
+    assert len({r["cap_angle"] for r in runs[1]}) > 1  # distinct episodes, not one repeated
+
+
 def test_replay_prints_each_episode_and_draws_a_strip(curriculum_run, encoder_path, tmp_path, capsys):
     """``python -m vtao_lib.figures.replay``: the method and stage from the stage's state.json, the seen
     bottles in turn, one line each, the shares those lines give, and the strip."""

@@ -12,7 +12,7 @@ trained (``rl/trained_policy.py``: its encoder and normaliser) in the env of its
 (``rl/task_design.py``: with ``rl.left_hold`` the stage-2 left hand plays the scripted hold here too).
 
     python -m vtao_lib.eval.protocol --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
-        [--encoder encoder.pt] [--bottles FOLDER]
+        [--encoder encoder.pt] [--bottles FOLDER] [--workers N]
 
 Beside the CSV, ``<seed>.json`` records the run (profile, commit, time) for the report. The episodes run on
 ``evaluation.workers`` processes (a group of one bottle's episodes at a time, the finer-step groups first),
@@ -24,6 +24,7 @@ subfolder of body and cap meshes per bottle), split "user", ids after the proced
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import multiprocessing
 import time
@@ -214,8 +215,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--encoder", type=Path, default=None)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--bottles", type=Path, default=None, help="a folder of user bottles to evaluate on")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="processes (default: evaluation.workers; the job's threads)"
+    )
     args = parser.parse_args(argv)
     cfg = load_config(args.config)
+    if args.workers is not None:
+        if args.workers < 1:
+            parser.error(f"--workers: expected at least 1, got {args.workers}")
+        cfg = dataclasses.replace(cfg, evaluation=dataclasses.replace(cfg.evaluation, workers=args.workers))
     if cfg.rl.threads:
         torch.set_num_threads(cfg.rl.threads)
     user = load_bottle_folder(args.bottles) if args.bottles else None

@@ -28,5 +28,6 @@ rule evaluate:
     shell:
         with_summary(
             "{params.python} -m vtao_lib.eval.protocol --config {params.config} --variant {wildcards.method:q}"
-            " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --out {output.csv:q} > {log:q} 2>&1"
+            " --seed {wildcards.seed} --policy {input.policy:q} {params.encoder} --workers {threads}"
+            " --out {output.csv:q} > {log:q} 2>&1"
         )
