@@ -9,8 +9,8 @@ repeats beside it.
 
 * ``env``: control steps/s of one env in this process, random actions in [-1, 1] from a seeded numpy
   Generator, episodes reset as needed (resets are timed too, after one untimed reset on each bottle has
-  paid its one-time costs: the model's compilation, the pre-grasp solve); without rgb (tactile, joint_pos, joint_vel,
-  object_state) and with rgb at each of ``RGB_SIZES`` px.
+  paid its one-time costs: the model's compilation, the pre-grasp solve); without rgb (tactile,
+  joint_pos, joint_vel, object_state) and with rgb at each of ``RGB_SIZES`` px.
 * ``raw``: the same number of control steps done on the same scene as bare physics substeps
   (``scene.step_physics``: ``p.stepSimulation`` or ``mj_step``), plus one render per step with rgb.
   ``overhead = env_time / raw_time - 1`` is what the env adds over the physics and the renderer. The raw
@@ -25,8 +25,9 @@ repeats beside it.
 * CPU seconds of this process are recorded beside wall seconds: on a shared machine
   ``env_steps_per_cpu_s`` shows the speed the env would have on a free core.
 * ``workers``: stable-baselines3 ``SubprocVecEnv`` with 2 workers against ``DummyVecEnv`` with 1 (no rgb),
-  total env steps/s of each and their ratio. The ratio is bounded by the free cores of the machine.
-
+  total env steps/s of each and their ratio, each env reset once on every bottle first (a worker is a
+  fresh process: without it the 2 workers' timed steps paid the pre-grasp solves the 1 had paid before).
+  The ratio is bounded by the free cores of the machine.
 * ``baseline`` (with ``--baseline DIR``, a checkout of the commit before, e.g. ``git worktree add DIR
   HEAD~1``): the MuJoCo single-process cases measured first on that checkout's ``vtao_lib`` by this script
   in a subprocess, and ``speedup_over_baseline`` = env steps/s now / then, per case (targets: >= 1.35
@@ -193,6 +194,9 @@ def workers(config_path: str, backend: str, steps: int) -> dict:
     factory = functools.partial(make_env, config_path, backend, NO_RGB_KEYS, None)
     one = DummyVecEnv([factory])
     two = SubprocVecEnv([factory, factory])
+    for vec in (one, two):  # every worker pays each bottle's one-time costs before the clock, as above
+        for bottle in vec.get_attr("bottle_ids")[0]:
+            vec.env_method("reset", seed=SEED, options={"bottle": bottle})
     one.seed(SEED)
     two.seed(SEED)
     rng = np.random.default_rng(SEED)
