@@ -77,6 +77,16 @@ env:
     max_contact_force: 20.0
     slip_tolerance: 1.0
     max_hand_joint_speed: 8.0  # rad/s: twice the motors' speed limit
+  physics_bounds:              # past one the physics failed: a physics error, never a success (sim/physics_bounds.py)
+    # In brackets: the largest in sound runs (scripted twists and random actions, both backends and stages).
+    max_other_contact_force: 500.0  # N, a contact not a hand's on the bottle (bottle-table, hand-table): the
+                                    # arm's 10 N and 2 N·m over a 2 cm lever make 100 N (random: 128 N; a cap 1 mm
+                                    # into its welded body: 2e17 N)
+    max_cap_speed: 150.0       # rad/s: a fingertip 0.1 m out at twice the motors' speed (8 rad/s) drags the smallest
+                               # cap (12 mm) at 67 rad/s (random: 62, scripted: 24); the lid that blew up spun 300-780
+    max_body_speed: 5.0        # m/s: a 1.3 m fall; a fingertip at 8 rad/s moves 0.8 m/s, the arm 0.3 (random: 2.2)
+    max_body_angular_speed: 100.0  # rad/s: a finger's 6 joints from the wrist at 8 rad/s each sum to 48; a 0.18 m
+                                   # bottle toppling hits the table at sqrt(3 g / h) = 13 (random: 21)
   training_signal:             # honesty-aware training, read only with rl.training_signal (README "Learnability study")
     terminate_on_break: false
     pay_explained_only: true   # angle and speed terms paid on the explained rotation only

@@ -1,5 +1,7 @@
 """Bottles: procedural set, user meshes and their validation, URDFs as PyBullet loads them."""
 
+import dataclasses
+
 import numpy as np
 import pybullet as p
 import pytest
@@ -14,6 +16,7 @@ from vtao_lib.assets.bottles import (
     SEEN_IDS,
     UNSEEN_IDS,
     BottleMeshError,
+    cap_body_overlap,
     load_bottle_folder,
     load_bottle_from_files,
     make_bottle_set,
@@ -213,6 +216,51 @@ def test_implausible_sizes_are_refused_with_a_units_hint(tmp_path, scale, messag
     pair = _write_pair(tmp_path, body, _cylinder(CAP_R * scale, CAP_H * scale, BODY_H * scale))
     with pytest.raises(BottleMeshError, match=message):
         load_bottle_from_files(*pair, name="user")
+
+
+@pytest.mark.parametrize(
+    ("cap_radius", "sink"),
+    [(BODY_R, 0.001), (BODY_R + 0.002, 0.0015)],
+    ids=["a lid as wide as the can, 1 mm in it", "a wider lid over the can's top"],
+)
+def test_a_cap_overlapping_its_body_is_refused_with_the_overlap(tmp_path, cap_radius, sink):
+    """A watertight can and lid: the lid's lowest point ``sink`` below the can's top (within the seat
+    tolerance), so its collision cylinder reaches ``sink`` into the can."""
+    pair = _write_pair(tmp_path, _cylinder(BODY_R, BODY_H, 0.0), _cylinder(cap_radius, CAP_H, BODY_H - sink))
+    overlap = rf"overlaps the body's convex hull by {sink * 1e3:.2f} mm: .*where the hinge should separate"
+    with pytest.raises(BottleMeshError, match=rf"cap\.stl: the cap's collision cylinder .*{overlap}"):
+        load_bottle_from_files(*pair, name="can")
+
+
+def test_a_cap_beside_a_slanted_top_is_refused_by_its_rim(tmp_path):
+    """The body's top rises along x, z = BODY_H + 0.02 x / BODY_R (its highest point BODY_H + 20 mm); a cap of
+    29 mm radius from BODY_H + 18.5 mm: at its rim's x = 29 mm the slope stands at BODY_H + 19.333 mm, 0.833
+    mm into the cap, though no vertex of the body lies under the cap."""
+    body = trimesh.creation.cylinder(BODY_R, BODY_H, sections=64)
+    body.apply_translation([0.0, 0.0, BODY_H / 2])
+    top = np.isclose(body.vertices[:, 2], BODY_H)
+    body.vertices[top, 2] = BODY_H + 0.02 * body.vertices[top, 0] / BODY_R
+    pair = _write_pair(tmp_path, body, _cylinder(0.029, CAP_H, BODY_H + 0.0185))
+    with pytest.raises(BottleMeshError, match=r"by 0\.83 mm"):
+        load_bottle_from_files(*pair, name="slanted")
+
+
+@pytest.mark.parametrize(
+    ("cap_radius", "lift"), [(BODY_R, 0.0), (BODY_R + 0.002, 0.0), (CAP_R, 0.001)],
+    ids=["a lid as wide as the can, on it", "a wider lid on it", "a cap 1 mm above"],
+)  # fmt: skip
+def test_a_cap_resting_on_or_above_its_body_is_accepted(tmp_path, cap_radius, lift):
+    pair = _write_pair(tmp_path, _cylinder(BODY_R, BODY_H, 0.0), _cylinder(cap_radius, CAP_H, BODY_H + lift))
+    assert cap_body_overlap(load_bottle_from_files(*pair, name="user")) == 0.0
+
+
+@pytest.mark.parametrize("seed", [0, 2025])
+def test_procedural_caps_rest_on_their_bodies(seed):
+    """Each cap sits on its neck (z = body height), narrower than it: no overlap with the collision cylinders,
+    nor with the body mesh's hull."""
+    for bottle in make_bottle_set(seed):
+        assert cap_body_overlap(bottle) == 0.0
+        assert cap_body_overlap(dataclasses.replace(bottle, body_collision=None)) == 0.0
 
 
 def test_a_folder_of_user_bottles_loads_by_subfolder(tmp_path):

@@ -125,6 +125,19 @@ class HonestyConfig:
 
 
 @dataclass(frozen=True)
+class PhysicsBoundsConfig:
+    """Run-time bounds of a sound simulation (``sim/physics_bounds.py``): past one, the episode is a physics
+    error, never a success."""
+
+    max_other_contact_force: float = _f(
+        lo=0.0, doc="N; normal force of a contact that is not a hand's on the bottle or the other hand"
+    )
+    max_cap_speed: float = _f(lo=0.0, doc="rad/s; the cap's speed about its axis at any substep")
+    max_body_speed: float = _f(lo=0.0, doc="m/s; linear speed of any body's centre of mass")
+    max_body_angular_speed: float = _f(lo=0.0, doc="rad/s; angular speed of any body but the cap")
+
+
+@dataclass(frozen=True)
 class TrainingSignalConfig:
     """Honesty-aware training (a documented deviation, training envs only; evaluation never uses it)."""
 
@@ -168,6 +181,7 @@ class EnvConfig:
     mujoco: MujocoConfig
     reward: RewardConfig
     honesty: HonestyConfig
+    physics_bounds: PhysicsBoundsConfig
     training_signal: TrainingSignalConfig
 
 
@@ -642,7 +656,7 @@ def json_schema() -> dict:
     return schema
 
 
-DEFINITION_SECTIONS = ("env.reward", "env.honesty", "pretrain.masking", "pretrain.loss")
+DEFINITION_SECTIONS = ("env.reward", "env.honesty", "env.physics_bounds", "pretrain.masking", "pretrain.loss")
 """Sections that define the task; every profile must agree on them."""
 
 if __name__ == "__main__":

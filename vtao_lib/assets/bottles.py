@@ -30,15 +30,21 @@ PLAUSIBLE_BODY_HEIGHT = (0.03, 0.40)
 PLAUSIBLE_BODY_RADIUS = (0.01, 0.08)
 PLAUSIBLE_CAP_RADIUS = (0.005, 0.05)
 MESH_SUFFIXES = (".obj", ".stl")
+# Above the cap's bottom face (the joint plane) the body may not reach into the cap's collision cylinder: a
+# rounding allowance (a cap seated exactly on the body, stored as float32 in an STL, is off by ~1e-8 m).
+CAP_OVERLAP_TOLERANCE = 1e-6  # m
 
 _SECTIONS = 64  # revolve segments; a multiple of 4 so the bounding box touches the nominal radius
 _BASE_FILLET = 0.003  # m, rounding of the bottom edge
 _RIDGE_DEPTH = 0.0004  # m, depth of the cap's visual grip ridges
 _MIN_SHOULDER_STEP = 0.007  # m, body radius minus the largest cap radius drawn for it
+_RIM_SAMPLES = 256  # points of the cap's rim where the height of a hull body is read
+_FLAT = 1e-9  # |normal z| below which a hull face is a vertical wall
 
 
 class BottleMeshError(ValueError):
-    """A user-supplied bottle mesh is empty, not watertight, or not where the bottle frame needs it."""
+    """A user-supplied bottle mesh is empty, not watertight, not where the bottle frame needs it, or its cap
+    overlaps its body."""
 
 
 @dataclass(frozen=True)
@@ -309,6 +315,50 @@ def _check_plausible_size(body: trimesh.Trimesh, cap: trimesh.Trimesh, path: pat
             )
 
 
+def cap_body_overlap(bottle: Bottle) -> float:
+    """How far (m, at most the cap's height) the body's collision shape (its cylinders, or its mesh's convex
+    hull) reaches above the joint plane into the cap's collision cylinder (``cap_radius`` about the joint
+    axis, its wall included); 0 when the cap rests on the body's top or clears it."""
+    x, y, z = bottle.cap_joint_xyz
+    centre = np.array([x, y])  # (2,)
+    if bottle.body_collision is None:
+        top = _hull_top_within(bottle.body.convex_hull, centre, bottle.cap_radius)
+    else:
+        top = _cylinders_top_within(bottle.body_collision, centre, bottle.cap_radius)
+    return float(np.clip(top - z, 0.0, bottle.cap_height))
+
+
+def _cylinders_top_within(cylinders: Sequence[CollisionCylinder], centre: np.ndarray, radius: float) -> float:
+    """Highest z of the z-axis cylinders that meet the vertical cylinder of ``radius`` about ``centre``
+    (2,)."""
+    offset = float(np.linalg.norm(centre))
+    return max((c.z_max for c in cylinders if offset <= c.radius + radius), default=-np.inf)
+
+
+def _hull_top_within(hull: trimesh.Trimesh, centre: np.ndarray, radius: float) -> float:
+    """Highest z of a convex mesh within the vertical cylinder of ``radius`` about ``centre`` (2,): the hull's
+    top surface is concave, so it peaks at a hull vertex inside the cylinder or on its wall (sampled)."""
+    inside = np.linalg.norm(hull.vertices[:, :2] - centre, axis=1) <= radius  # (v,)
+    angles = np.linspace(0.0, 2.0 * np.pi, _RIM_SAMPLES, endpoint=False)  # (s,)
+    rim = centre + radius * np.column_stack([np.cos(angles), np.sin(angles)])  # (s, 2)
+    return float(max(hull.vertices[inside, 2].max(initial=-np.inf), _hull_top_at(hull, rim).max()))
+
+
+def _hull_top_at(hull: trimesh.Trimesh, xy: np.ndarray) -> np.ndarray:
+    """(s,) z of a convex mesh's top surface above the points ``xy`` (s, 2); -inf where it is not above them.
+
+    The hull is the points with n . p <= n . v for every face (normal n, vertex v): its top above (x, y) is
+    the lowest bound the upward faces set, where the downward faces' and the walls' bounds leave room."""
+    normals = hull.face_normals  # (f, 3)
+    offsets = np.einsum("fk,fk->f", normals, hull.triangles[:, 0])  # (f,)
+    room = offsets - xy @ normals[:, :2].T  # (s, f): normal_z * z <= room
+    up, down = normals[:, 2] > _FLAT, normals[:, 2] < -_FLAT
+    top = (room[:, up] / normals[up, 2]).min(axis=1)  # (s,)
+    bottom = (room[:, down] / normals[down, 2]).max(axis=1)  # (s,)
+    above = (bottom <= top) & (room[:, ~(up | down)] >= -CAP_OVERLAP_TOLERANCE).all(axis=1)  # (s,)
+    return np.where(above, top, -np.inf)
+
+
 def _check_cap_seated(body: trimesh.Trimesh, cap: trimesh.Trimesh, path: pathlib.Path) -> None:
     gap = cap.bounds[0, 2] - body.bounds[1, 2]
     offset = np.linalg.norm(_xy_centre(cap) - _xy_centre(body))
@@ -320,11 +370,25 @@ def _check_cap_seated(body: trimesh.Trimesh, cap: trimesh.Trimesh, path: pathlib
         )
 
 
+def _check_cap_clear(bottle: Bottle, path: pathlib.Path) -> None:
+    overlap = cap_body_overlap(bottle)
+    if overlap > CAP_OVERLAP_TOLERANCE:
+        radius, height, joint_z = bottle.cap_radius, bottle.cap_height, bottle.cap_joint_xyz[2]
+        raise BottleMeshError(
+            f"{path}: the cap's collision cylinder ({radius * 1e3:.1f} mm radius, {height * 1e3:.1f} mm high "
+            f"from the joint at z = {joint_z * 1e3:.1f} mm) overlaps the body's convex hull by "
+            f"{overlap * 1e3:.2f} mm: the cap would turn inside its own body, where the hinge should "
+            f"separate them; expected the body to end at or below the cap's lowest point under and beside it "
+            f"(a lid over a can's rim: the rim belongs to the body's mesh)"
+        )
+
+
 def load_bottle_from_files(body_path: str | pathlib.Path, cap_path: str | pathlib.Path, name: str) -> Bottle:
     """A bottle from a user's body and cap meshes (OBJ or STL, bottle frame, metres).
 
     Radii are half the larger xy extent, heights the z extents (body: its top z) of the bounds.
-    The body collides as its convex hull.
+    The body collides as its convex hull, which may not reach into the cap's collision cylinder
+    (:func:`cap_body_overlap`).
     """
     body_path, cap_path = pathlib.Path(body_path), pathlib.Path(cap_path)
     body, cap = _load_mesh(body_path, "body"), _load_mesh(cap_path, "cap")
@@ -332,7 +396,7 @@ def load_bottle_from_files(body_path: str | pathlib.Path, cap_path: str | pathli
     _check_body_frame(body, body_path)
     _check_cap_seated(body, cap, cap_path)
     body_ext, cap_ext = body.extents, cap.extents  # (3,), (3,)
-    return Bottle(
+    bottle = Bottle(
         name=name,
         body=body,
         cap=cap,
@@ -341,6 +405,8 @@ def load_bottle_from_files(body_path: str | pathlib.Path, cap_path: str | pathli
         cap_radius=0.5 * float(max(cap_ext[:2])),
         cap_height=float(cap_ext[2]),
     )
+    _check_cap_clear(bottle, cap_path)
+    return bottle
 
 
 def _mesh_in(folder: pathlib.Path, stem: str) -> pathlib.Path:

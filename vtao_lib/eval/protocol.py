@@ -14,7 +14,10 @@ trained (``rl/trained_policy.py``: its encoder and normaliser) in the env of its
     python -m vtao_lib.eval.protocol --config CFG --variant NAME --seed S --policy STAGE2.zip --out CSV
         [--encoder encoder.pt] [--bottles FOLDER] [--workers N]
 
-Beside the CSV, ``<seed>.json`` records the run (profile, commit, time) for the report. The episodes run on
+Beside the CSV, ``<seed>.json`` records the run for the report: profile, commit, time, the physics errors
+(``sim/physics_bounds.py``; each is an episode without success) and, per substeps factor, the episodes and
+their distinct starts (bottle and initial joint state: every seed must start its own episode; the finer-step
+run replays the first episodes' seeds, so its starts are theirs). The episodes run on
 ``evaluation.workers`` processes (a group of one bottle's episodes at a time, the finer-step groups first),
 with the same rows in the same order as on one.
 ``--bottles FOLDER`` evaluates on the user's bottles instead (``assets.bottles.load_bottle_folder``: one
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
 import json
 import multiprocessing
 import time
@@ -53,13 +57,20 @@ def episode_seed(seed: int, bottle: int, episode: int) -> int:
     return EVAL_SEED_BASE + 10_000 * seed + 100 * bottle + episode
 
 
+def start_digest(state) -> str:
+    """A digest of an episode's start (the env's reset ``start_state``, 54 floats): equal starts, equal
+    digests."""
+    return hashlib.sha1(np.ascontiguousarray(state, dtype=np.float64).tobytes()).hexdigest()[:16]
+
+
 def run_episode(env, policy: TrainedPolicy, reset_seed: int, bottle: int) -> dict:
-    """One deterministic episode; returns the env's episode summary."""
-    obs, _ = env.reset(seed=reset_seed, options={"bottle": bottle})
+    """One deterministic episode; returns the env's episode summary and its start's digest ("start")."""
+    obs, info = env.reset(seed=reset_seed, options={"bottle": bottle})
+    start = start_digest(info["start_state"])
     while True:
         obs, _, terminated, truncated, info = env.step(policy.act(obs))
         if terminated or truncated:
-            return info["episode_summary"]
+            return {**info["episode_summary"], "start": start}
 
 
 @dataclass(frozen=True)
@@ -109,7 +120,8 @@ class GroupRunner:
         return self.envs[factor]
 
     def run(self, group: Group) -> tuple[list[dict], str]:
-        """The group's rows of :data:`COLUMNS` and its progress line."""
+        """The group's rows (:data:`COLUMNS`, then the episode's ``start`` digest and ``physics_error``) and
+        its progress line."""
         start, env, rows = time.perf_counter(), self.env(group.factor), []
         for e in range(group.episodes):
             summary = run_episode(env, self.policy, episode_seed(self.seed, group.bottle, e), group.bottle)
@@ -117,6 +129,7 @@ class GroupRunner:
                 {
                     "method": self.name, "seed": self.seed, "bottle": group.bottle, "split": group.split,
                     "episode": e, "substeps_factor": group.factor, **{k: summary[k] for k in COLUMNS[6:]},
+                    "start": summary["start"], "physics_error": summary["physics_error"],
                 }
             )  # fmt: skip
         wins = sum(r["honest_success"] for r in rows)
@@ -154,7 +167,7 @@ def evaluate_policy(
     log=print,
     user_bottles: list[Bottle] | None = None,
 ) -> list[dict]:
-    """Every evaluation episode of one trained policy, as rows of :data:`COLUMNS` (on ``user_bottles``
+    """Every evaluation episode of one trained policy, as :meth:`GroupRunner.run`'s rows (on ``user_bottles``
     instead of the seen and unseen sets when given), in :func:`evaluation_groups` order whatever the
     number of ``evaluation.workers``: each episode's start and actions depend on its seed alone."""
     groups = evaluation_groups(cfg, user_bottles)
@@ -187,15 +200,24 @@ def run_record(path: str | Path) -> Path:
     return Path(path).with_suffix(".json")
 
 
+def start_counts(rows: list[dict]) -> dict[str, dict[str, int]]:
+    """Per substeps factor (as a string): its episodes and their distinct starts (bottle and start digest)."""
+    starts: dict[str, list[tuple]] = {}
+    for row in rows:
+        starts.setdefault(str(row["substeps_factor"]), []).append((row["bottle"], row["start"]))
+    return {f: {"episodes": len(pairs), "distinct_starts": len(set(pairs))} for f, pairs in starts.items()}
+
+
 def write_rows(rows: list[dict], path: str | Path, cfg: Config | None = None) -> Path:
-    """The rows as a CSV, written to a temporary file and renamed; with ``cfg``, then its run record
-    (profile, commit, UTC time: the report says which run each method's numbers come from)."""
+    """The rows' :data:`COLUMNS` as a CSV, written to a temporary file and renamed; with ``cfg``, then its run
+    record (profile, commit, UTC time: the report says which run each method's numbers come from; the
+    physics errors and the distinct starts, from the rows' ``physics_error`` and ``start``)."""
 
     def write(f) -> None:
         writer = csv.DictWriter(f, fieldnames=COLUMNS)
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: (int(v) if isinstance(v, (bool, np.bool_)) else v) for k, v in row.items()})
+            writer.writerow({k: _csv_value(row[k]) for k in COLUMNS})
 
     written = write_atomic(path, write, binary=False)
     if cfg is not None:
@@ -204,9 +226,16 @@ def write_rows(rows: list[dict], path: str | Path, cfg: Config | None = None) ->
             "commit": git_commit(),
             "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "episodes": len(rows),
+            "physics_errors": sum(bool(row["physics_error"]) for row in rows),
+            "substeps_factors": start_counts(rows),
         }
         write_atomic(run_record(path), lambda f: f.write(json.dumps(record, indent=2) + "\n"), binary=False)
     return written
+
+
+def _csv_value(value):
+    """A CSV cell: booleans as 0 and 1."""
+    return int(value) if isinstance(value, (bool, np.bool_)) else value
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -15,9 +15,11 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from vtao_lib.assets.bottles import Bottle
+from vtao_lib.assets.hand_model import BASE_JOINT_NAMES, JOINT_LIMITS
 from vtao_lib.sim.hand_geometry import fingertips_local
 from vtao_lib.sim.honesty import HonestyTracker
-from vtao_lib.sim.pregrasp import left_pregrasp, right_pregrasp
+from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION, RIGHT_HAND_ROTATION, left_pregrasp, right_pregrasp
+from vtao_lib.sim.start_pose import LEFT_BASE, LEFT_JOINTS, RIGHT_JOINTS, draw_start_noise, settle_start
 
 if TYPE_CHECKING:
     from vtao_lib.config import EnvConfig
@@ -48,6 +50,15 @@ class HandView(Protocol):
     def root_frame(self) -> tuple[np.ndarray, np.ndarray]:
         """World position [3] and rotation [3, 3] of the hand's root frame."""
 
+    def reset_joints(self, q: np.ndarray, home: np.ndarray) -> None:
+        """Joint angles q [24] (rad), the targets following; ``home`` [24] the actions are centred on."""
+
+    def reset_base(self, base: np.ndarray) -> None:
+        """Left base joint values [6] (m, rad), the base targets and home following."""
+
+    def set_root_pose(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Place the hand's fixed root frame at a world position [3] and rotation [3, 3]."""
+
 
 class TaskScene(Protocol):
     """One bottle-cap scene: build per bottle, reset, command, step with measurements, query, render."""
@@ -67,6 +78,14 @@ class TaskScene(Protocol):
     def step(self) -> StepMeasurement: ...
     def step_physics(self, substeps: int) -> None:
         """Bare physics substeps without measurements (benchmarks compare the env against this)."""
+
+    def other_contacts(self) -> list[tuple[str, str, float]]:
+        """(body, body, normal force N) of each contact that is not a hand's on the bottle or the other hand
+        (``physics_bounds.py``'s body names), in the state the last substep left."""
+
+    def body_speeds(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """Moving bodies' names [n], linear speeds [n] (m/s) of their centres of mass, angular speeds [n]
+        (rad/s), as of the last substep."""
 
     def bottle_pose(self) -> tuple[np.ndarray, np.ndarray]: ...
     def left_links_on_body(self) -> int: ...
@@ -90,11 +109,12 @@ class StepMeasurement:
 
 
 class SceneBase:
-    """What every backend's scene shares: its settings, and the queries derived the same way from the bottle
-    frame and the right hand's root frame."""
+    """What every backend's scene shares: its settings, the jittered start of the hands, and the queries
+    derived the same way from the bottle frame and the right hand's root frame."""
 
     bottle: Bottle
     right: HandView
+    left: HandView
 
     def __init__(self, cfg: EnvConfig, stage: int, bottles: list[Bottle]):
         if stage not in (1, 2):
@@ -109,6 +129,39 @@ class SceneBase:
             bottle = self.bottles[index]
             self._right_pregrasp[index] = right_pregrasp(bottle, self.cfg.right_pregrasp)
             self._left_pregrasp[index] = left_pregrasp(bottle, self.cfg.left_pregrasp)
+
+    def _reset_hands(self, rng: np.random.Generator) -> None:
+        """Both hands at their pre-grasps plus a draw of the reset noise, changed on the chains of links that
+        would start inside the bottle (``start_pose.settle_start``)."""
+
+        def draw() -> np.ndarray:
+            return draw_start_noise(rng, self.cfg.init_joint_noise, self.cfg.init_base_noise)  # [51]
+
+        settle_start(draw(), draw, self._pose_hands, self._link_penetration)
+
+    def _pose_hands(self, offsets: np.ndarray) -> None:
+        """Both hands at their pre-grasps plus ``offsets`` [51] (``start_pose``'s layout), joints clipped to
+        their limits; the pre-grasps stay the homes the actions are centred on."""
+        (right_q, right_root), (left_q, left_root) = self.right_home(), self.left_home()
+        self.right.reset_joints(np.clip(right_q + offsets[RIGHT_JOINTS], *JOINT_LIMITS.T), right_q)
+        self.left.reset_joints(np.clip(left_q + offsets[LEFT_JOINTS], *JOINT_LIMITS.T), left_q)
+        self.right.set_root_pose(right_root, RIGHT_HAND_ROTATION)
+        if left_root is None:
+            self._place_left_hand()
+        else:
+            self.left.set_root_pose(left_root, LEFT_HAND_ROTATION)
+        base = np.zeros(len(BASE_JOINT_NAMES))
+        base[:3] = offsets[LEFT_BASE]
+        self.left.reset_base(base)
+
+    def _place_left_hand(self) -> None:
+        """Anchor the left hand's root for the palm pre-grasp (its joints posed)."""
+        raise NotImplementedError
+
+    def _link_penetration(self) -> dict[tuple[int, int], float]:
+        """Depth (m) of each posed hand link inside the bottle by (side, link): side 0 right, 1 left; link
+        into ``LINK_NAMES``."""
+        raise NotImplementedError
 
     def bottle_frame(self) -> tuple[np.ndarray, np.ndarray]:
         """Bottle frame origin [3] (bottom centre, m) and rotation [3, 3] (world)."""

@@ -13,10 +13,12 @@ the targets follow (``sim/targets.py``).
 
 Episodes are truncated after ``episode_length`` steps. Stage 2 terminates when the bottle tips over
 (its axis tilted > ``fall_tilt``; a spin about its own axis is not a fall) or is pushed away
-(> ``fall_distance``). Any non-finite physics state terminates
-the episode with ``info["physics_error"] = True``. Success: cap turned more than 4 rad; an honest success
-also needs >= 80 % of the rotation explained by a touching hand point, penetration < 5 mm and contact
-forces < 20 N over the episode (``honesty.py``).
+(> ``fall_distance``). A non-finite physics state, or one past a bound of ``env.physics_bounds`` (a contact
+that is not a hand's, a body's or the cap's speed: ``physics_bounds.py``), terminates the episode with
+``info["physics_error"] = True``, no success, and the cause and bodies in ``physics_error_cause`` and
+``physics_error_bodies``. Success: cap turned more than 4 rad; an honest success also needs >= 80 % of the
+rotation explained by a touching hand point, penetration < 5 mm and contact forces < 20 N over the episode
+(``honesty.py``). The reset's info holds ``start_state``: both hands' joints and the left base (54 floats).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from vtao_lib.config import Config, load_config
 from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty, honest_success
+from vtao_lib.sim.physics_bounds import NON_FINITE, describe, physics_breaches
 from vtao_lib.sim.rewards import RewardInputs, axis_tilt, quaternion_angle, reward_terms, rotation_vector
 from vtao_lib.sim.targets import smoothed_action
 
@@ -120,7 +123,9 @@ class BimanualBottleCapEnv(gym.Env):
         self.applied_action = np.zeros(ACTION_DIM)
         self.episode = HonestyTracker()
         q_right, _ = self.scene.right.joint_state()
-        return self._observation(), self._info(self._quantities(0.0, False, q_right), {}, HonestyTracker())
+        info = self._info(self._quantities(0.0, False, q_right), {}, HonestyTracker())
+        info["start_state"] = self._start_state(q_right)
+        return self._observation(), info
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float64)
@@ -145,9 +150,8 @@ class BimanualBottleCapEnv(gym.Env):
             )
         honesty_break = breaks_honesty(measured.tracker, self.cfg.honesty, self.cfg.training_signal)
         obs = self._observation()
-        physics_error = not all(np.all(np.isfinite(v)) for v in obs.values()) or not np.isfinite(
-            self.scene.cap_angle
-        )
+        cause, bodies = self._physics_error(obs, measured.tracker)
+        physics_error = bool(cause)
         tilt = 0.0  # stage 1: the bottle is fixed
         if self.stage == 2:
             tilt = axis_tilt(self.scene.bottle_pose()[1], self.scene.initial_bottle_orn)
@@ -156,7 +160,11 @@ class BimanualBottleCapEnv(gym.Env):
         terminated = bool(physics_error or fell or cut)
         truncated = self.t >= self.episode_length
         info = self._info(quantities, terms, measured.tracker)
+        if physics_error:  # a failed simulation turns no cap
+            info["success"] = info["honest_success"] = False
         info["physics_error"] = physics_error
+        info["physics_error_cause"] = cause
+        info["physics_error_bodies"] = bodies
         info["bottle_fell"] = bool(fell)
         info["bottle_tilt"] = tilt
         info["honesty_break"] = honesty_break
@@ -179,6 +187,20 @@ class BimanualBottleCapEnv(gym.Env):
         self.scene.close()
 
     # ----- measurements -------------------------------------------------------------------------------
+    def _physics_error(self, obs: dict, step: HonestyTracker) -> tuple[str, list[str]]:
+        """What failed in the physics this step ("" if nothing) and the bodies involved: a non-finite state,
+        or a bound of ``env.physics_bounds`` passed."""
+        finite = all(np.all(np.isfinite(v)) for v in obs.values()) and np.isfinite(self.scene.cap_angle)
+        if not finite:
+            return NON_FINITE, []
+        return describe(physics_breaches(self.scene, step.peak_cap_speed, self.cfg.physics_bounds))
+
+    def _start_state(self, q_right: np.ndarray) -> tuple[float, ...]:
+        """Where the episode starts, 54 floats (a tuple: infos compare with ==): the right hand's joints, the
+        left hand's, the left base's 6."""
+        q_left, _ = self.scene.left.joint_state()
+        return tuple(np.concatenate([q_right, q_left, self.scene.left.base_state()]).tolist())
+
     def _paid(self, q: RewardInputs, step: HonestyTracker) -> RewardInputs:
         """The quantities the reward pays: with ``pay_explained_only`` in a training env, the angle and speed
         terms see only the rotation a touching hand point explains (the episode's and this step's)."""
@@ -255,6 +277,8 @@ class BimanualBottleCapEnv(gym.Env):
             "honesty_break": info["honesty_break"],
             "left_links_on_body": info["left_links_on_body"],
             "physics_error": info["physics_error"],
+            "physics_error_cause": info["physics_error_cause"],
+            "physics_error_bodies": info["physics_error_bodies"],
         }
 
     def _observation(self) -> dict[str, np.ndarray]:

@@ -19,7 +19,6 @@ from vtao_lib.assets.bottles import Bottle
 from vtao_lib.assets.hand_model import (
     BASE_ANCHOR_LINK,
     BASE_JOINT_NAMES,
-    JOINT_LIMITS,
     JOINT_NAMES,
     LINK_NAMES,
     SIDE_PREFIX,
@@ -35,11 +34,8 @@ from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.mujoco.model import build_model
 from vtao_lib.sim.mujoco.substeps import SubstepMeter
 from vtao_lib.sim.mujoco.tiny_renderer import TinyRendererMirror
-from vtao_lib.sim.pregrasp import (
-    LEFT_HAND_ROTATION,
-    RIGHT_HAND_ROTATION,
-)
-from vtao_lib.sim.pybullet.scene import LEFT_GRASP_GAP, LEFT_MIN_GRASP_HEIGHT, RESET_TRIES
+from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION
+from vtao_lib.sim.pybullet.scene import LEFT_GRASP_GAP, LEFT_MIN_GRASP_HEIGHT
 from vtao_lib.sim.targets import ACTUATED, next_base_targets, next_joint_targets
 
 PART_NONE, PART_BODY, PART_CAP = 0, 1, 2
@@ -47,6 +43,15 @@ _NO_PAIRS, _NO_DISTANCES = np.zeros((0, 3), int), np.zeros(0)
 UNRENDERED = [
     getattr(mujoco.mjtRndFlag, f"mjRND_{name}") for name in ("SHADOW", "REFLECTION", "SKYBOX", "FOG", "HAZE")
 ]
+
+
+def _body_label(name: str) -> str:
+    """A model body's name as the physics bounds report it: "table" (the world's geoms), "bottle", "cap",
+    or a hand's link as "right ffdistal"."""
+    for side, prefix in SIDE_PREFIX.items():
+        if name.startswith(prefix):
+            return f"{side} {name.removeprefix(prefix)}"
+    return "table" if name == "world" else name
 
 
 def _quat_wxyz(rot: np.ndarray) -> np.ndarray:
@@ -186,6 +191,7 @@ class MujocoScene(SceneBase):
             elif body == cap:
                 self.geom_part[g] = PART_CAP
         self.geom_on_cap = self.geom_part == PART_CAP  # [ngeom] bool
+        self.body_label = [_body_label(m.body(b).name) for b in range(m.nbody)]  # physics_bounds' names
         # Python lists: a substep has a handful of contacts, and a loop over them beats numpy's call overhead
         self._is_hand, self._is_part = (self.geom_side > 0).tolist(), (self.geom_part > 0).tolist()
         self.cap_qadr = m.joint("cap_joint").qposadr[0]
@@ -206,43 +212,31 @@ class MujocoScene(SceneBase):
         mujoco.mj_resetData(m, d)
         if self.stage == 2:
             d.qpos[self.free_qadr : self.free_qadr + 7] = [0, 0, 0, 1, 0, 0, 0]
-        right_q, right_base = self._right_pregrasp[self.bottle_index]
-        left_q, left_root = self._left_pregrasp[self.bottle_index]
-        for attempt in range(RESET_TRIES):
-            last = attempt == RESET_TRIES - 1
-            noise = 0.0 if last else self.cfg.init_joint_noise
-            base_noise = 0.0 if last else self.cfg.init_base_noise
-            q_left = None
-            for hand, home in ((self.right, right_q), (self.left, left_q)):
-                q = np.clip(home + rng.uniform(-noise, noise, size=len(JOINT_NAMES)), *JOINT_LIMITS.T)
-                hand.reset_joints(q, home)
-                q_left = q
-            self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
-            base = np.zeros(len(BASE_JOINT_NAMES))
-            base[:3] = rng.uniform(-base_noise, base_noise, size=3)
-            if left_root is None:
-                self._place_left_hand(q_left)
-            else:
-                self.left.set_root_pose(left_root, LEFT_HAND_ROTATION)
-            self.left.reset_base(base)
-            mujoco.mj_forward(m, d)
-            if not self._hands_penetrate_bottle():
-                break
+        self._reset_hands(rng)
+        mujoco.mj_forward(m, d)  # the start's kinematics and contacts, whichever pose came last
         self.cap_angle = 0.0
         self.initial_bottle_pos, self.initial_bottle_orn = self.bottle_pose()
         self.initial_left_palm = self.left.palm_centre()
 
-    def _place_left_hand(self, q_left: np.ndarray) -> None:
+    def _place_left_hand(self) -> None:
         """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""
-        frames = forward_kinematics(q_left, "left")
+        frames = forward_kinematics(self.left.joint_state()[0], "left")
         palm = frames["palm"][:3, :3] @ PALM_CENTRE_LOCAL + frames["palm"][:3, 3]  # [3] forearm frame
         height = max(0.4 * self.bottle.body_height, LEFT_MIN_GRASP_HEIGHT)
         target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, height])
         self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
 
-    def _hands_penetrate_bottle(self) -> bool:
-        _, dist = self._hand_bottle_pairs()
-        return bool(np.any(dist < 0.0))
+    def _link_penetration(self) -> dict[tuple[int, int], float]:
+        """Depth (m) of each hand link inside the bottle by (side, link), in the posed state (its kinematics
+        and contacts computed here)."""
+        mujoco.mj_forward(self.m, self.d)
+        pairs, dist = self._hand_bottle_pairs()
+        depths: dict[tuple[int, int], float] = {}
+        for (_, hand, _), d in zip(pairs.tolist(), dist.tolist(), strict=True):
+            if d < 0.0:
+                key = (int(self.geom_side[hand]) - 1, int(self.geom_link[hand]))
+                depths[key] = max(depths.get(key, 0.0), -d)
+        return depths
 
     # ----- control and physics -------------------------------------------------------------------------
     def apply_action(self, action: np.ndarray) -> None:
@@ -285,6 +279,30 @@ class MujocoScene(SceneBase):
             return _NO_PAIRS, _NO_DISTANCES
         pairs = np.array(rows)  # [n, 3]
         return pairs, d.contact.dist[pairs[:, 0]]
+
+    def other_contacts(self) -> list[tuple[str, str, float]]:
+        """(body, body, normal force N) of each contact that is not a hand's on the bottle or the other hand
+        (bottle-table, hand-table), in the state the last substep left."""
+        d = self.d
+        if not d.ncon:
+            return []
+        pair, body, label = self.meter.pair, self.meter.geom_body, self.body_label
+        ids, bodies = [], []
+        for k, (g1, g2) in enumerate(d.contact.geom.tolist()):
+            if pair[g1][g2] is None:
+                ids.append(k)
+                bodies.append((label[body[g1]], label[body[g2]]))
+        forces = self.meter.normal_forces(ids)
+        return [(a, b, force) for (a, b), force in zip(bodies, forces, strict=True)]
+
+    def body_speeds(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """Every body but the world: names [n], linear speeds [n] (m/s) of their centres of mass, angular
+        speeds [n] (rad/s), as of the last substep (MuJoCo's ``cvel``, at each tree's centre of mass)."""
+        m, d = self.m, self.d
+        angular, linear = d.cvel[1:, :3], d.cvel[1:, 3:]  # [n, 3], [n, 3]
+        offset = d.xipos[1:] - d.subtree_com[m.body_rootid[1:]]  # [n, 3] centre of mass off the reference
+        speed = np.linalg.norm(linear + np.cross(angular, offset), axis=1)  # [n]
+        return self.body_label[1:], speed, np.linalg.norm(angular, axis=1)
 
     def tactile_forces(self, side: str) -> np.ndarray:
         """[20] summed normal force (N) on each of a hand's sensors from contacts with other bodies."""

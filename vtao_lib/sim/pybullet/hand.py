@@ -54,6 +54,7 @@ class Hand:
         self.link_index = {
             j: LINK_NAMES.index(n) for j, n in named.items() if n in LINK_NAMES
         }  # -> LINK_NAMES
+        self.link_label = {j: f"{side} {name}" for j, name in named.items()}  # physics_bounds' names
         self.sensor_of_link = {
             links[prefix + link]: s for s, (_, names) in enumerate(TACTILE_SENSORS) for link in names
         }

@@ -22,11 +22,7 @@ from scipy.spatial.transform import Rotation
 
 from vtao_lib.assets.bottle_urdf import load_bottle_urdf, write_bottle_urdf
 from vtao_lib.assets.bottles import Bottle
-from vtao_lib.assets.hand_model import (
-    BASE_JOINT_NAMES,
-    JOINT_LIMITS,
-    JOINT_NAMES,
-)
+from vtao_lib.assets.hand_model import BASE_JOINT_NAMES
 from vtao_lib.assets.hand_urdf import write_hand_urdf
 from vtao_lib.config import EnvConfig
 from vtao_lib.sim.backend import TABLE_HALF_EXTENTS, SceneBase, StepMeasurement
@@ -39,17 +35,13 @@ from vtao_lib.sim.contacts import (
     rigid_point_velocity,
 )
 from vtao_lib.sim.honesty import HonestyTracker
-from vtao_lib.sim.pregrasp import (
-    LEFT_HAND_ROTATION,
-    RIGHT_HAND_ROTATION,
-)
+from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION
 from vtao_lib.sim.pybullet.hand import Hand
 from vtao_lib.sim.pybullet.render import render_camera
 
 LEFT_MIN_GRASP_HEIGHT = 0.065  # m, keeps the left little finger off the table on short bottles
 LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
 _STILL = np.zeros(3)  # the velocity recorded where nobody asks for it
-RESET_TRIES = 10  # draws of the initial jitter before falling back to the pre-grasp pose itself
 
 
 class BottleCapScene(SceneBase):
@@ -151,39 +143,22 @@ class BottleCapScene(SceneBase):
         )
         p.resetBaseVelocity(self.bottle_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         p.resetJointState(self.bottle_id, 0, 0.0, 0.0, physicsClientId=c)
-        right_q, right_base = self._right_pregrasp[self.bottle_index]
-        left_q, left_root = self._left_pregrasp[self.bottle_index]
-        # The jitter can push a fingertip into the cap (the pre-grasp leaves 3-5 mm): draw it again until no
-        # hand penetrates the bottle; the last try uses the pre-grasp itself, which is clear.
-        for attempt in range(RESET_TRIES):
-            last = attempt == RESET_TRIES - 1
-            noise = 0.0 if last else self.cfg.init_joint_noise
-            base_noise = 0.0 if last else self.cfg.init_base_noise
-            for hand, home in ((self.right, right_q), (self.left, left_q)):
-                q = home + rng.uniform(-noise, noise, size=len(JOINT_NAMES))
-                hand.reset_joints(np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]), home)
-            self.right.set_root_pose(right_base, RIGHT_HAND_ROTATION)
-            base = np.zeros(len(BASE_JOINT_NAMES))
-            base[:3] = rng.uniform(-base_noise, base_noise, size=3)
-            if left_root is None:
-                self._place_left_hand()
-            else:
-                self.left.set_root_pose(left_root, LEFT_HAND_ROTATION)
-            self.left.reset_base(base)
-            if not self._hands_penetrate_bottle():
-                break
+        self._reset_hands(rng)
         self.cap_angle = 0.0
         self.initial_bottle_pos = np.zeros(3)
         self.initial_bottle_orn = np.array([0.0, 0.0, 0.0, 1.0])
         self.initial_left_palm = self.left.palm_centre()
 
-    def _hands_penetrate_bottle(self) -> bool:
-        """Whether a hand link overlaps the bottle in the current (reset) pose."""
-        return any(
-            point[8] < 0.0
-            for hand in (self.right, self.left)
-            for point in p.getClosestPoints(hand.body, self.bottle_id, 0.0, physicsClientId=self.client)
-        )
+    def _link_penetration(self) -> dict[tuple[int, int], float]:
+        """Depth (m) of each hand link inside the bottle by (side, link), in the current (reset) pose; a link
+        outside ``LINK_NAMES`` (the left base's chain) counts as the forearm."""
+        depths: dict[tuple[int, int], float] = {}
+        for side, hand in enumerate((self.right, self.left)):
+            for point in p.getClosestPoints(hand.body, self.bottle_id, 0.0, physicsClientId=self.client):
+                if point[8] < 0.0:
+                    key = (side, hand.link_index.get(point[3], 0))
+                    depths[key] = max(depths.get(key, 0.0), -point[8])
+        return depths
 
     def _place_left_hand(self) -> None:
         """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""
@@ -267,6 +242,43 @@ class BottleCapScene(SceneBase):
         side, link, on_cap, position, velocity, force, depth = zip(*rows, strict=True)
         arrays = [np.array(column) for column in (side, link, on_cap, position, velocity, force)]
         return Contacts(*arrays, np.maximum(np.array(depth), 0.0))
+
+    def other_contacts(self) -> list[tuple[str, str, float]]:
+        """(body, body, normal force N) of each contact that is not a hand's on the bottle or the other hand
+        (bottle-table, hand-table), in the state the last substep left."""
+        hands = {hand.body: hand for hand in (self.right, self.left)}
+        out = []
+        for contact in p.getContactPoints(physicsClientId=self.client):
+            a, b = contact[1], contact[2]
+            of_hand = (a in hands) + (b in hands)
+            if (of_hand == 2 and a != b) or (of_hand == 1 and self.bottle_id in (a, b)):
+                continue  # hand-hand or hand-bottle: the honesty bookkeeping's
+            out.append((self._label(a, contact[3], hands), self._label(b, contact[4], hands), contact[9]))
+        return out
+
+    def _label(self, body: int, link: int, hands: dict[int, Hand]) -> str:
+        """A body's link as the physics bounds report it: "table", "bottle", "cap" or a hand's link, e.g.
+        "right ffdistal"."""
+        if body in hands:
+            return hands[body].link_label[link]
+        if body == self.bottle_id:
+            return "bottle" if link == -1 else "cap"
+        return "table"
+
+    def body_speeds(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """The bottle, the cap and every hand link below the fixed roots: names [n], linear speeds [n] (m/s)
+        of their centres of mass, angular speeds [n] (rad/s), as of the last substep."""
+        c = self.client
+        bottle = p.getBaseVelocity(self.bottle_id, physicsClientId=c)
+        cap = p.getLinkState(self.bottle_id, self.cap_link, computeLinkVelocity=1, physicsClientId=c)
+        names, velocities = ["bottle", "cap"], [bottle, cap[6:8]]
+        for hand in (self.right, self.left):
+            links = list(range(p.getNumJoints(hand.body, physicsClientId=c)))
+            states = p.getLinkStates(hand.body, links, computeLinkVelocity=1, physicsClientId=c)
+            names += [hand.link_label[j] for j in links]
+            velocities += [state[6:8] for state in states]
+        linear, angular = np.array(velocities).transpose(1, 0, 2)  # [n, 3] each
+        return names, np.linalg.norm(linear, axis=1), np.linalg.norm(angular, axis=1)
 
     def _kicked(self, hand: Hand) -> bool:
         """A hand joint moves faster than its motors can drive it: the solver, not the hand, moved it."""
