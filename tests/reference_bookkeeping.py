@@ -11,24 +11,12 @@ import numpy as np
 from vtao_lib.sim.contacts import Contacts, rigid_point_velocity
 from vtao_lib.sim.honesty import HonestyTracker
 
-_NO_PAIRS, _NO_DISTANCES = np.zeros((0, 3), int), np.zeros(0)
 NOT_KICKED = np.zeros(2, bool)
 
 
 def hand_bottle_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
-    d = scene.d
-    if not d.ncon:
-        return _NO_PAIRS, _NO_DISTANCES
-    is_hand, is_part, rows = scene.geom_side > 0, scene.geom_part > 0, []
-    for k, (g1, g2) in enumerate(d.contact.geom.tolist()):
-        if is_hand[g1] and is_part[g2]:
-            rows.append((k, g1, g2))
-        elif is_part[g1] and is_hand[g2]:
-            rows.append((k, g2, g1))
-    if not rows:
-        return _NO_PAIRS, _NO_DISTANCES
-    pairs = np.array(rows)  # [n, 3]
-    return pairs, d.contact.dist[pairs[:, 0]]
+    """[n, 3] (contact id, hand geom, bottle geom) and distances [n]: the scene's own, unchanged since."""
+    return scene._hand_bottle_pairs()
 
 
 def normal_forces(scene, ids: np.ndarray) -> np.ndarray:

@@ -88,7 +88,9 @@ def _spun_cap_step(training_signal: bool):
             pos, rot = hand.root_frame()
             hand.set_root_pose(pos + np.array([0.0, 0.0, 1.0]), rot)
         mujoco.mj_forward(scene.m, scene.d)
-        scene.d.qfrc_applied[scene.cap_dadr] = 0.08  # N·m, above the cap's 0.05 N·m friction
+        # N·m, just above the cap's 0.05 N·m friction: the cap spins up to about 30 rad/s in the step (0.08
+        # took it to 450 rad/s, a physics error by env.physics_bounds: no hand twists a cap that fast)
+        scene.d.qfrc_applied[scene.cap_dadr] = 0.052
         _, reward, terminated, _, info = env.step(np.zeros(46))
         return reward, terminated, info
     finally:
