@@ -1,9 +1,10 @@
 """Hand-bottle contacts as a named record of arrays, and what one physics substep of them says (engine-free).
 
-Every backend reports the hand-bottle contacts of a substep as one :class:`Contacts` record (n contacts,
-one array per field); ``measure_substep`` turns it, with the cap's rotation over the substep, into the
-honesty bookkeeping of ``honesty.py``: penetration, forces, and whether a touching hand point explains the
-rotation. Arrays, not one object per contact: the MuJoCo backend measures 64 substeps per control step.
+A backend reports the hand-bottle contacts of a substep as one :class:`Contacts` record (n contacts, one
+array per field); ``measure_substep`` turns it, with the cap's rotation over the substep, into the honesty
+bookkeeping of ``honesty.py``: penetration, forces, and whether a touching hand point explains the
+rotation. This is the definition: PyBullet uses it as it is; MuJoCo, which measures 64 substeps a control
+step, records the same to the bit without building the record (``mujoco/substeps.py``).
 """
 
 from __future__ import annotations
