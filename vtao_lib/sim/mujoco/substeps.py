@@ -68,6 +68,10 @@ class SubstepMeter:
                 between_hands.append(k)
             elif kind is not None:
                 touches.append((k, *kind))
+        if not (touches or between_hands):
+            tracker.record(d_theta, still, 0.0, 0.0, cap_speed)
+            tracker.record_hand_contact(0.0)
+            return False
         address = contact.efc_address.tolist() if self.elliptic else None
         hand_force = 0.0
         if between_hands:  # numpy's reduction, as the definition sums them
