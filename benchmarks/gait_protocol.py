@@ -36,22 +36,26 @@ from vtao_lib.study.learners import EVAL_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY_KEYS = (
-    "bottle", "cap_angle", "success", "honest_success", "explained_fraction", "max_penetration",
-    "max_contact_force", "max_hand_contact_force",
+    "bottle", "cap_angle", "success", "honest_success", "honest_success_v1", "gate_failures",
+    "explained_fraction", "stick_fraction", "max_penetration", "max_contact_force", "max_hand_contact_force",
 )  # fmt: skip
 STAGE2_KEYS = ("steps", "bottle_fell", "left_links_on_body")
 
 
 def gait_episodes(
-    cfg: Config, episodes_per_bottle: int, settings: GaitSettings | None = None, stage: int = 1
+    cfg: Config,
+    episodes_per_bottle: int,
+    settings: GaitSettings | None = None,
+    stage: int = 1,
+    summary_keys: tuple[str, ...] | None = SUMMARY_KEYS,
 ) -> list[dict]:
     """Summaries (``SUMMARY_KEYS``; in stage 2 also ``STAGE2_KEYS`` and the bottle's final tilt and turn
     about its axis, rad) of the scripted twist's episodes on the seen bottles (the fingertip gait with
     ``settings``, default the backend's; the pinch twist under ``env.right_pregrasp: pinch``), at the
-    study's reset seeds."""
+    study's reset seeds. ``summary_keys=None``: the whole episode summaries."""
     bottles = list(cfg.bottles.seen)
     env = BimanualBottleCapEnv(stage=stage, bottles=bottles, obs_keys=("joint_pos",), config=cfg)
-    keys = SUMMARY_KEYS + (STAGE2_KEYS if stage == 2 else ())
+    keys = None if summary_keys is None else summary_keys + (STAGE2_KEYS if stage == 2 else ())
     episodes = []
     try:
         for bottle in bottles:
@@ -61,7 +65,8 @@ def gait_episodes(
                     *_, terminated, truncated, info = env.step(action)
                     if terminated or truncated:
                         break
-                episode = {key: info["episode_summary"][key] for key in keys}
+                summary = info["episode_summary"]
+                episode = dict(summary) if keys is None else {key: summary[key] for key in keys}
                 if stage == 2:
                     episode |= _bottle_motion(env)
                 episodes.append(episode)

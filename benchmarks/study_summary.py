@@ -102,15 +102,34 @@ def collect(runs: Path, pattern: str = "*/*/summary.json") -> tuple[pd.DataFrame
     return pd.DataFrame(rows), pd.concat(evals, ignore_index=True)
 
 
-def markdown(table: pd.DataFrame, rung: str = "60%") -> str:
+def committed_verdicts(gate: dict | None, stage: int) -> dict[str, str]:
+    """arm -> its committed policy judged again (``benchmarks/judge_gate.py``'s JSON, at the study's seeds on
+    the seen bottles): gate v2's and gate v1's honest success and the per-substep peaks of its episodes."""
+    out = {}
+    for judged in (gate or {}).get("sets", {}).values():
+        if judged.get("condition") != "seen" or judged["stage"] != stage:
+            continue
+        q = {name: spread["max"] for name, spread in judged["quantities"].items()}
+        out[judged["arm"]] = (
+            f"seed {judged['seed']}: {judged['honest_success']:.0%} "
+            f"(v1 {judged['honest_success_v1']:.0%}); peaks {q['peak_cap_contact_force']:.0f} N cap, "
+            f"{q['peak_body_contact_force']:.0f} N body, {q['peak_hinge_speed']:.0f} rad/s cap, "
+            f"{q['peak_hand_joint_speed']:.1f} rad/s joints"
+        )
+    return out
+
+
+def markdown(table: pd.DataFrame, rung: str = "60%", verdicts: dict[str, str] | None = None) -> str:
     """The table of arms (means over seeds) and what each reached: the first honest success and ``rung``
-    (the stage's target: 60 % in stage 1, 30 % in stage 2)."""
+    (the stage's target: 60 % in stage 1, 30 % in stage 2), honest success as committed (gate v1), and
+    its committed policy judged by gate v2 (``verdicts``; "not kept" where no policy was committed)."""
+    verdicts = verdicts or {}
     lines = [
         "| arm | backend | learner | inputs | training signal | critic | prior | pre-grasps (right / left) "
         "| seeds | env steps | train min | steps/s | honest (final / best) | raw | cap angle (rad) "
         "| explained | pen. (mm) | force (N) | left links on body | first honest success "
-        f"| {rung.replace('%', ' %')} reached (seeds) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        f"| {rung.replace('%', ' %')} reached (seeds) | committed policy, gate v2 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for arm, group in table.groupby("arm", sort=False):
         first = group.iloc[0]
@@ -139,7 +158,8 @@ def markdown(table: pd.DataFrame, rung: str = "60%") -> str:
             f"| {group.final_success.mean():.0%} | {group.cap_angle.mean():.2f} "
             f"| {group.explained_fraction.mean():.2f} "
             f"| {group.max_penetration_mm.mean():.1f} | {group.max_contact_force.mean():.1f} "
-            f"| {group.left_links_on_body.mean():.1f} | {ladder} | {target} |"
+            f"| {group.left_links_on_body.mean():.1f} | {ladder} | {target} "
+            f"| {verdicts.get(arm, 'not kept')} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -213,14 +233,16 @@ def main() -> None:
     args = parser.parse_args()
     table, evals = collect(Path(args.runs))
     out = Path(args.out)
+    gate_path = out / "gate_v2.json"
+    gate = json.loads(gate_path.read_text()) if gate_path.exists() else None
     write_text(out / "learnability_study.csv", table.to_csv(index=False))
-    text = markdown(table)
+    text = markdown(table, verdicts=committed_verdicts(gate, 1))
     if any(Path(args.runs).glob("*/*/stage2/summary.json")):
         stage2, evals2 = collect(Path(args.runs), "*/*/stage2/summary.json")
         write_text(out / "learnability_study_stage2.csv", stage2.to_csv(index=False))
         text += (
             "\nStage 2 (bottle free), from the final stage-1 weights of each run (or of its arm's "
-            "`learnability.stage1_arm`):\n\n" + markdown(stage2, "30%")
+            "`learnability.stage1_arm`):\n\n" + markdown(stage2, "30%", committed_verdicts(gate, 2))
         )
         held = out / "gait_protocol_pinch_wrap_mujoco_stage2.json"
         scripted = json.loads(held.read_text()) if held.exists() else None

@@ -77,6 +77,22 @@ env:
     max_contact_force: 20.0
     slip_tolerance: 1.0
     max_hand_joint_speed: 8.0  # rad/s: twice the motors' speed limit
+    # gate v2, judged at every physics substep (sim/honesty.py; docs/task.md "Gate v2"). In brackets: the
+    # largest (smallest for a share) of the scripted twists, fingertip gait and pinch with the left wrap,
+    # both stages (results/benchmarks/gate_v2.json).
+    min_stick_fraction: 0.5      # a grip turns at least half the cap with a contact moving with it (0.63)
+    stick_slip_ratio: 0.5        # a contact sticks: its speed about the axis within 0.5 x the cap's of it
+    stick_min_force: 0.5         # N: a contact that carries load (a touch reads from 0.05 N)
+    max_cap_contact_force: 46.0  # N: a distal joint's 0.4 N·m over its 30 mm pad (13 N) and the arm's 10 N,
+                                 # twice for impact (36)
+    max_body_contact_force: 46.0 # N: the same push, on the body (27)
+    max_hinge_speed: 30.0        # rad/s: a fast finger stroke turns a cap a quarter turn in about 0.1 s; a
+                                 # bell-shaped profile peaks at 1.5x its mean, 24 rad/s; +25 % (24)
+    max_peak_joint_speed: 10.0   # rad/s: 2.5x the motors' 4 rad/s; a finger slipping off springs past its
+                                 # motor for a moment (8.1)
+    max_hand_hand_force: 92.0    # N: two contacts at the single-contact limit; no twist needs it (58)
+    max_bottle_tilt: 0.25        # rad (14 deg): a bottle a hand holds upright (0.12)
+    max_bottle_shift: 0.03       # m: the hold lets the bottle move 3 cm at most (0.017)
   physics_bounds:              # past one the physics failed: a physics error, never a success (sim/physics_bounds.py)
     # In brackets: the largest in sound runs (scripted twists and random actions, both backends and stages).
     max_other_contact_force: 500.0  # N, a contact not a hand's on the bottle (bottle-table, hand-table): the

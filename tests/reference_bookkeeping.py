@@ -1,7 +1,9 @@
 """The MuJoCo scene's per-substep honesty bookkeeping as it was written before the lean rewrite (commit
 3f6ed12: ``MujocoScene._contacts`` and its helpers, ``contacts.measure_substep``, ``honesty.axial_speed``
-and ``rotation_explained``), kept verbatim in substance as the reference ``tests/test_substeps.py`` checks
-``sim/mujoco/substeps.SubstepMeter`` against. Straightforward numpy over a ``Contacts`` record: slow, clear.
+and ``rotation_explained``), kept in substance as the reference ``tests/test_substeps.py`` checks
+``sim/mujoco/substeps.SubstepMeter`` against, with gate v2's per-substep quantities added the plain way
+(single-contact forces by part, hinge and joint speeds, the stick test, the free bottle's tilt and shift).
+Straightforward numpy over a ``Contacts`` record: slow, clear.
 """
 
 from __future__ import annotations
@@ -10,8 +12,6 @@ import numpy as np
 
 from vtao_lib.sim.contacts import Contacts, rigid_point_velocity
 from vtao_lib.sim.honesty import HonestyTracker
-
-NOT_KICKED = np.zeros(2, bool)
 
 
 def hand_bottle_pairs(scene) -> tuple[np.ndarray, np.ndarray]:
@@ -61,9 +61,22 @@ def cap_speed(scene) -> float:
     return speed
 
 
-def kicked(scene) -> np.ndarray:
+def hinge_speed(scene) -> float:
+    return float(scene.d.qvel[scene.cap_dadr])
+
+
+def joint_speeds(scene) -> np.ndarray:
+    """[2] each hand's fastest joint, rad/s."""
     hand_dadr = np.stack([scene.right.dadr, scene.left.dadr])  # [2, 24]
-    return np.abs(scene.d.qvel[hand_dadr]).max(axis=1) > scene.cfg.honesty.max_hand_joint_speed
+    return np.abs(scene.d.qvel[hand_dadr]).max(axis=1)
+
+
+def bottle_drift(scene, hold_pos: np.ndarray, hold_axis: np.ndarray) -> tuple[float, float]:
+    """The bottle's tilt (rad) and shift (m) from the pose the reset left (``hold_pos``, ``hold_axis``)."""
+    d, body = scene.d, scene.bottle_body
+    axis = d.xmat[body].reshape(3, 3)[:, 2]
+    tilt = float(np.arccos(np.clip(axis @ hold_axis, -1.0, 1.0)))
+    return tilt, float(np.sqrt(np.sum((d.xpos[body] - hold_pos) ** 2)))
 
 
 def cap_axis(scene) -> tuple[np.ndarray, np.ndarray]:
@@ -102,29 +115,40 @@ def rotation_explained(d_theta, cap_speed, contact_speeds, tolerance) -> bool:
     return bool(np.any(contact_speeds <= cap_speed + tolerance))
 
 
-def measure_substep(scene, d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray) -> bool:
-    """One substep recorded as ``MujocoScene.step`` did before the rewrite; returns c_flag."""
+def measure_substep(
+    scene, d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray, hold=None
+) -> bool:
+    """One substep recorded as ``MujocoScene.step`` did before the rewrite, with gate v2's quantities;
+    returns c_flag. ``hold``: (position [3], axis [3]) of the bottle at the reset, in stage 2."""
+    limits = scene.cfg.honesty
     moving = abs(d_theta) > 1e-9
-    speed = cap_speed(scene)
+    speed, hinge = cap_speed(scene), hinge_speed(scene)
+    joints = joint_speeds(scene)
+    kick = joints > limits.max_hand_joint_speed
     found = contacts(scene, moving)
-    kick = kicked(scene) if moving else NOT_KICKED
     axis_point, axis = cap_axis(scene) if moving else (None, None)
     c_flag = False
     if found is None:
-        tracker.record(d_theta, abs(d_theta) <= 1e-9, 0.0, 0.0, speed)
+        tracker.record(d_theta, not moving, not moving, 0.0, 0.0, 0.0, speed, hinge, float(joints.max()))
     else:
-        side, on_cap, force = found.side.tolist(), found.on_cap.tolist(), found.normal_force.tolist()
-        for s, link, f in zip(side, found.link.tolist(), force, strict=True):
-            link_forces[s, link] += f
-        explained = False
+        side, on_cap, force = found.side, found.on_cap, found.normal_force
+        np.add.at(link_forces, (side, found.link), force)
+        explained = stuck = not moving
         if moving:
-            driven = [k for k, (s, cap) in enumerate(zip(side, on_cap, strict=True)) if cap and not kick[s]]
-            if driven:
+            driven = on_cap & ~kick[side]
+            if driven.any():
                 speeds = axial_speed(found.position[driven], found.velocity[driven], axis_point, axis)
-                explained = rotation_explained(d_theta, speed, speeds, scene.cfg.honesty.slip_tolerance)
+                explained = rotation_explained(d_theta, speed, speeds, limits.slip_tolerance)
+                loaded = force[driven] >= limits.stick_min_force
+                stuck = bool(np.any(np.abs(speeds[loaded] - speed) <= limits.stick_slip_ratio * abs(speed)))
+        cap_force = float(force[on_cap].max()) if on_cap.any() else 0.0
+        body_force = float(force[~on_cap].max()) if (~on_cap).any() else 0.0
         tracker.record(
-            d_theta, explained or abs(d_theta) <= 1e-9, max(found.penetration.tolist()), max(force), speed
-        )
-        c_flag = any(cap and s == 0 for s, cap in zip(side, on_cap, strict=True))
+            d_theta, explained, stuck, float(found.penetration.max()), cap_force, body_force, speed, hinge,
+            float(joints.max()),
+        )  # fmt: skip
+        c_flag = bool(np.any(on_cap & (side == 0)))
     tracker.record_hand_contact(hand_hand_force(scene))
+    if hold is not None:
+        tracker.record_bottle(*bottle_drift(scene, *hold))
     return c_flag

@@ -42,6 +42,10 @@ def episode_rows(outcomes) -> list[dict]:
                 "substeps_factor": factor, "cap_angle": 5.0 if success else 1.0,
                 "explained_fraction": 0.9 if honest else 0.3, "max_penetration": 0.001,
                 "max_contact_force": 5.0, "success": success, "honest_success": honest,
+                "honest_success_v1": honest, "gate_failures": "" if honest else "explained",
+                "stick_fraction": 0.8, "peak_cap_contact_force": 20.0, "peak_body_contact_force": 10.0,
+                "peak_hinge_speed": 15.0, "peak_hand_joint_speed": 5.0, "max_hand_contact_force": 0.0,
+                "max_bottle_tilt": 0.05, "max_bottle_shift": 0.01,
             })  # fmt: skip
     return rows
 

@@ -296,7 +296,9 @@ def test_training_success_is_the_moving_average_of_the_last_episodes_across_envs
     def summary(success, honest):
         return {"success": success, "honest_success": honest, "cap_angle": 4.5 if success else 1.0,
                 "explained_fraction": 1.0, "max_penetration": 0.001, "max_contact_force": 5.0,
-                "peak_cap_speed": 1.0, "bottle_fell": False}  # fmt: skip
+                "peak_cap_speed": 1.0, "bottle_fell": False, "honest_success_v1": success,
+                "stick_fraction": 0.9 if honest else 0.3, "peak_cap_contact_force": 12.0,
+                "peak_hinge_speed": 20.0, "peak_hand_joint_speed": 5.0}  # fmt: skip
 
     terms = {"reward_terms": {"a": 1.0, "b": -0.5}}
     steps = [  # two envs; episodes end (done) with these outcomes, in this order
@@ -318,6 +320,8 @@ def test_training_success_is_the_moving_average_of_the_last_episodes_across_envs
     assert (row.iteration, row.episodes) == (2, 4)
     assert row.success == pytest.approx(2 / 3)  # the last 3 of 4 episodes: fail, success, success
     assert row.honest_success == pytest.approx(1 / 3)
+    assert row.honest_success_v1 == pytest.approx(2 / 3)  # gate v1 passed every success here
+    assert row.stick_fraction == pytest.approx((0.3 + 0.3 + 0.9) / 3)
     assert (row.reward, row.reward_a, row.reward_b) == (0.5, 1.0, -0.5)
 
 
@@ -524,6 +528,6 @@ def test_replay_prints_each_episode_and_draws_a_strip(curriculum_run, encoder_pa
     episodes = [line.split() for line in lines if line.startswith("bottle")]
     seen = tiny_config().bottles.seen
     assert [int(fields[1]) for fields in episodes] == list(seen[:3])
-    honest = sum(int(fields[-1]) for fields in episodes)
+    honest = sum(int(fields[fields.index("honest") + 1]) for fields in episodes)
     assert f"VTAO, stage 2: 3 episodes, {honest / 3:.0%} honest" in lines[3]
     assert strip.stat().st_size > 1000

@@ -14,6 +14,7 @@ import dataclasses
 from collections import Counter
 
 import numpy as np
+import pytest
 import reference_bookkeeping as reference
 
 from vtao_lib.sim.env import BimanualBottleCapEnv
@@ -21,6 +22,7 @@ from vtao_lib.sim.honesty import HonestyTracker, honest_success
 from vtao_lib.sim.pinch_gait import scripted_actions
 
 KEYS = ("tactile", "joint_pos", "joint_vel")
+DRIFT = ("max_bottle_tilt", "max_bottle_shift")
 
 
 def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) -> tuple[dict, bool]:
@@ -28,15 +30,22 @@ def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) 
     reference's honest verdict of the same episode."""
     scene = env.scene
     lean = scene.meter.measure
+    body = scene.bottle_body
+    hold = None
+    if env.stage == 2:  # the bottle where the reset left it
+        hold = (scene.d.xpos[body].copy(), scene.d.xmat[body].reshape(3, 3)[:, 2].copy())
     episode = HonestyTracker()
     step_tracker = [HonestyTracker()]
 
     def both(d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray) -> bool:
-        ref_tracker, ref_links = copy.copy(tracker), link_forces.copy()
-        ref_flag = reference.measure_substep(scene, d_theta, ref_tracker, ref_links)
+        ref_tracker, ref_links, ref_before = copy.copy(tracker), link_forces.copy(), copy.copy(tracker)
+        ref_flag = reference.measure_substep(scene, d_theta, ref_tracker, ref_links, hold)
         flag = lean(d_theta, tracker, link_forces)
         assert flag == ref_flag
-        assert dataclasses.asdict(tracker) == dataclasses.asdict(ref_tracker)
+        lean_fields, ref_fields = dataclasses.asdict(tracker), dataclasses.asdict(ref_tracker)
+        for name in DRIFT:  # the same distance and angle, as float expressions that round differently
+            assert lean_fields.pop(name) == pytest.approx(ref_fields.pop(name), rel=1e-12, abs=1e-15)
+        assert lean_fields == ref_fields
         np.testing.assert_array_equal(link_forces, ref_links)
         step_tracker[0] = tracker
         pairs, _ = reference.hand_bottle_pairs(scene)
@@ -47,8 +56,11 @@ def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) 
         seen["body contact"] += bool((~on_cap).any())
         seen["turning, no contact"] += bool(moving and not len(pairs))
         seen["hand-hand contact"] += reference.hand_hand_force(scene) > 0.0
-        kicked = moving and on_cap.any() and reference.kicked(scene).any()
-        seen["kicked hand on the turning cap"] += bool(kicked)
+        kicked = reference.joint_speeds(scene) > env.cfg.honesty.max_hand_joint_speed
+        seen["kicked hand on the turning cap"] += bool(moving and on_cap.any() and kicked.any())
+        seen["stuck substeps"] += bool(moving and tracker.stuck != ref_before.stuck)
+        seen["sliding turning contact"] += bool(moving and on_cap.any() and tracker.stuck == ref_before.stuck)
+        seen["bottle drift"] += tracker.max_bottle_shift > 0.0
         return flag
 
     scene.meter.measure = both
@@ -61,11 +73,7 @@ def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) 
                 break
     finally:
         scene.meter.measure = lean
-    h = env.cfg.honesty
-    verdict = honest_success(
-        info["cap_angle"], episode, h.success_angle, h.min_explained_fraction, h.max_penetration,
-        h.max_contact_force,
-    )  # fmt: skip
+    verdict = honest_success(info["cap_angle"], episode, env.cfg.honesty)
     seen["explained substeps"] += int(abs(episode.explained) > 0)
     seen["unexplained substeps"] += int(abs(episode.unexplained) > 0)
     return info["episode_summary"], verdict
@@ -90,6 +98,7 @@ def test_lean_bookkeeping_records_what_the_original_did():
             env.close()
     for case in (
         "cap contact, turning", "body contact", "turning, no contact", "hand-hand contact",
-        "explained substeps", "unexplained substeps", "kicked hand on the turning cap",
+        "explained substeps", "unexplained substeps", "kicked hand on the turning cap", "stuck substeps",
+        "sliding turning contact", "bottle drift",
     ):  # fmt: skip
         assert seen[case] > 0, f"no substep of the case {case!r}: the comparison did not cover it"

@@ -122,6 +122,17 @@ class HonestyConfig:
     max_hand_joint_speed: float = _f(
         lo=0.0, doc="rad/s; a hand with a faster joint was kicked, explains nothing"
     )
+    # gate v2, judged at every physics substep (sim/honesty.py)
+    min_stick_fraction: float = _f(lo=0.0, hi=1.0, doc="share of rotation turned by a sticking contact")
+    stick_slip_ratio: float = _f(lo=0.0, doc="a contact sticks within this x |cap speed| of the cap's")
+    stick_min_force: float = _f(lo=0.0, doc="N; a contact this loaded can stick")
+    max_cap_contact_force: float = _f(lo=0.0, doc="N; a single hand-cap contact at any substep")
+    max_body_contact_force: float = _f(lo=0.0, doc="N; a single hand-body contact at any substep")
+    max_hinge_speed: float = _f(lo=0.0, doc="rad/s; the cap on its hinge at any substep")
+    max_peak_joint_speed: float = _f(lo=0.0, doc="rad/s; any hand joint at any substep")
+    max_hand_hand_force: float = _f(lo=0.0, doc="N; summed between the two hands at any substep")
+    max_bottle_tilt: float = _f(lo=0.0, doc="rad; stage 2, the bottle's axis from where the hold took it")
+    max_bottle_shift: float = _f(lo=0.0, doc="m; stage 2, the bottle's origin from where the hold took it")
 
 
 @dataclass(frozen=True)

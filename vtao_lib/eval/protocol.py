@@ -5,8 +5,9 @@ lives on solver artefacts does not survive a finer step).
 
 One CSV row per episode (the contract of ``vtao_lib.eval.stats``): method, seed, bottle, split, episode,
 substeps_factor, cap_angle, explained_fraction, max_penetration, max_contact_force, success (the paper's
-definition) and honest_success (also >= 80 % of the rotation explained, penetration < 5 mm, contact
-force < 20 N). Episode e of bottle b resets with seed ``1_000_000 + 10_000 * seed + 100 * b + e``, so
+definition), honest_success (gate v2: every per-substep check of ``sim/honesty.py`` kept), then gate v2's
+quantities and failed checks and gate v1's verdict (``stats.EPISODE_COLUMNS``).
+Episode e of bottle b resets with seed ``1_000_000 + 10_000 * seed + 100 * b + e``, so
 every method meets the same initial states, and none of the training resets. The policy acts as it was
 trained (``rl/trained_policy.py``: its encoder and normaliser) in the env of its design
 (``rl/task_design.py``: with ``rl.left_hold`` the stage-2 left hand plays the scripted hold here too).
@@ -32,6 +33,7 @@ import hashlib
 import json
 import multiprocessing
 import time
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -228,13 +230,30 @@ def write_rows(rows: list[dict], path: str | Path, cfg: Config | None = None) ->
             "episodes": len(rows),
             "physics_errors": sum(bool(row["physics_error"]) for row in rows),
             "substeps_factors": start_counts(rows),
+            "gate": gate_record(rows, cfg.env.honesty),
         }
         write_atomic(run_record(path), lambda f: f.write(json.dumps(record, indent=2) + "\n"), binary=False)
     return written
 
 
+def gate_record(rows: list[dict], limits) -> dict:
+    """The run record's gate entry: successes under the paper's definition, gate v1 and gate v2, how often
+    each of gate v2's checks failed a success, and the limits it judged by."""
+    successes = [row for row in rows if row["success"]]
+    failed = Counter(name for row in successes for name in row["gate_failures"])
+    return {
+        "successes": len(successes),
+        "honest_successes_v1": sum(bool(row["honest_success_v1"]) for row in rows),
+        "honest_successes": sum(bool(row["honest_success"]) for row in rows),
+        "failed_checks_of_successes": dict(failed.most_common()),
+        "limits": dataclasses.asdict(limits),
+    }
+
+
 def _csv_value(value):
-    """A CSV cell: booleans as 0 and 1."""
+    """A CSV cell: booleans as 0 and 1, a tuple of names (``gate_failures``) ";"-separated."""
+    if isinstance(value, tuple):
+        return ";".join(value)
     return int(value) if isinstance(value, (bool, np.bool_)) else value
 
 

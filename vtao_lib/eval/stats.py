@@ -3,8 +3,10 @@
 Inputs, written by the RL rules:
 
 * per-episode evaluation CSVs, ``results/<profile>/eval/{method}/{seed}.csv``, with :data:`EPISODE_COLUMNS`
-  (``success``: cap turned more than 4 rad, the paper's definition; ``honest_success``: a success whose
-  rotation is >= 80 % explained by touching hand points, penetration < 5 mm, contact force < 20 N;
+  (``success``: cap turned more than 4 rad, the paper's definition; ``honest_success``: a success that
+  passes gate v2, judged at every substep (``sim/honesty.py``: the rotation explained and turned by
+  sticking contacts, penetration, single-contact forces, the cap's and the joints' speeds, the bottle held),
+  ``gate_failures`` naming the checks an episode broke (";"-separated), ``honest_success_v1`` the gate before;
   ``substeps_factor`` 1 is normal physics, the robustness check doubles the substeps), each with the run
   record ``<seed>.json`` beside it (``vtao_lib.eval.protocol.run_record``);
 * per-iteration training CSVs, ``{rl_dir}/{method}/{seed}/stage{1,2}/progress.csv``, with at least
@@ -36,7 +38,9 @@ import pandas as pd
 
 EPISODE_COLUMNS = (
     "method", "seed", "bottle", "split", "episode", "substeps_factor", "cap_angle", "explained_fraction",
-    "max_penetration", "max_contact_force", "success", "honest_success",
+    "max_penetration", "max_contact_force", "success", "honest_success", "honest_success_v1", "gate_failures",
+    "stick_fraction", "peak_cap_contact_force", "peak_body_contact_force", "peak_hinge_speed",
+    "peak_hand_joint_speed", "max_hand_contact_force", "max_bottle_tilt", "max_bottle_shift",
 )  # fmt: skip
 
 PROGRESS_COLUMNS = (
@@ -91,13 +95,14 @@ def _checked_episodes(path: Path) -> pd.DataFrame:
     df = read_checked_csv(path, EPISODE_COLUMNS)
     for column in ("seed", "bottle", "episode", "substeps_factor"):
         df[column] = _int_column(df, column, path)
-    for column in ("success", "honest_success"):
+    for column in ("success", "honest_success", "honest_success_v1"):
         df[column] = _bool_column(df, column, path)
     df["method"] = df["method"].astype(str)
     if not df["split"].isin(SPLITS).all():
         raise ValueError(f"{path}: column 'split' must be one of {SPLITS}")
-    if (df["honest_success"] & ~df["success"]).any():
-        raise ValueError(f"{path}: column 'honest_success' is true where 'success' is false")
+    for column in ("honest_success", "honest_success_v1"):
+        if (df[column] & ~df["success"]).any():
+            raise ValueError(f"{path}: column {column!r} is true where 'success' is false")
     if (df["substeps_factor"] < 1).any():
         raise ValueError(f"{path}: column 'substeps_factor' must be >= 1")
     key = ["method", "seed", "split", "substeps_factor", "bottle", "episode"]

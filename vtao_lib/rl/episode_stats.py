@@ -1,8 +1,8 @@
 """Training statistics as the paper defines them, gathered from the env's episode summaries.
 
 Training success per PPO iteration is the moving average over the last ten finished episodes across all
-parallel environments (paper, Experiments A); the same window gives honest success (success with the
-rotation explained by the hands, no penetration, no crushing) and the physics-honesty figures.
+parallel environments (paper, Experiments A); the same window gives honest success (gate v2, judged at
+every substep, ``sim/honesty.py``; gate v1's beside it) and the physics-honesty figures.
 """
 
 from __future__ import annotations
@@ -20,6 +20,13 @@ WINDOW = 10  # episodes in the moving average (paper)
 COLUMNS = (
     "stage", "iteration", "timesteps", "episodes", "success", "honest_success", "cap_angle",
     "explained_fraction", "max_penetration", "max_contact_force", "peak_cap_speed", "steps_per_s",
+    "honest_success_v1", "stick_fraction", "peak_cap_contact_force", "peak_hinge_speed",
+    "peak_hand_joint_speed",
+)  # fmt: skip
+MEANS = (
+    "success", "honest_success", "cap_angle", "explained_fraction", "max_penetration", "max_contact_force",
+    "peak_cap_speed", "honest_success_v1", "stick_fraction", "peak_cap_contact_force", "peak_hinge_speed",
+    "peak_hand_joint_speed",
 )  # fmt: skip
 
 
@@ -61,16 +68,19 @@ class EpisodeStatsCallback(BaseCallback):
 
 def window_means(summaries: list[dict]) -> dict[str, float]:
     """Means over episode summaries (NaN when there are none)."""
-    keys = ("success", "honest_success", "cap_angle", "explained_fraction", "max_penetration",
-            "max_contact_force", "peak_cap_speed")  # fmt: skip
     if not summaries:
-        return {k: float("nan") for k in keys}
-    return {k: float(np.mean([float(s[k]) for s in summaries])) for k in keys}
+        return {k: float("nan") for k in MEANS}
+    return {k: float(np.mean([float(s[k]) for s in summaries])) for k in MEANS}
 
 
 def append_csv_row(path: Path, row: dict, columns: tuple[str, ...] = COLUMNS) -> None:
-    """Append a row of ``columns`` (with a header for a new file), flushed to disk at once."""
+    """Append a row of ``columns`` (with a header for a new file; an existing file keeps its own header's
+    columns, e.g. a run resumed from before a column was added), flushed to disk at once."""
     new = not path.exists()
+    if not new:
+        with open(path, newline="") as handle:
+            header = next(csv.reader(handle), None)
+        columns = tuple(header) if header else columns
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=columns)

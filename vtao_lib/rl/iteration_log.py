@@ -1,13 +1,13 @@
 """One CSV row (and TensorBoard scalars) per PPO iteration of a curriculum stage.
 
 Training success is the paper's: the moving average over the last ``window`` finished episodes across
-all parallel envs (Experiments A); honest success (the env's ``honest_success``: success with >= 80 % of
-the rotation explained, penetration < 5 mm, contact force < 20 N) and the episode figures use the same
-window. Reward terms are means over the iteration's env steps, ``steps_per_s`` is the rollout's env steps
+all parallel envs (Experiments A); honest success (the env's ``honest_success``: gate v2, judged at every
+substep, ``sim/honesty.py``) and the episode figures use the same window. Reward terms are means over the iteration's env steps, ``steps_per_s`` is the rollout's env steps
 per wall second (collection with the encoder, not the PPO update).
 
 Columns: stage, iteration, timesteps, episodes, success, honest_success, cap_angle, explained_fraction,
-max_penetration (m), max_contact_force (N), peak_cap_speed, bottle_fell (window means), reward (mean step
+max_penetration (m), max_contact_force (N), peak_cap_speed, gate v1's honest success, stick_fraction and
+gate v2's peaks (``episode_stats.MEANS``), bottle_fell (window means), reward (mean step
 reward as the env paid it, before a normaliser's scaling), steps_per_s, then ``reward_<term>`` for each of
 the stage's reward terms.
 """
@@ -104,7 +104,8 @@ class IterationLog(BaseCallback):
 
 
 def append_row(path: Path, row: dict) -> None:
-    """Append ``row``; a new file gets the row's keys as its header."""
+    """Append ``row``; a new file gets the row's keys as its header, an existing one keeps its own (a run
+    resumed from before a column was added writes the columns it has)."""
     new = not path.exists()
     if new:
         fields = list(row)
@@ -112,7 +113,7 @@ def append_row(path: Path, row: dict) -> None:
         with path.open(newline="") as handle:
             fields = next(csv.reader(handle))
     with path.open("a", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
         if new:
             writer.writeheader()
         writer.writerow(row)

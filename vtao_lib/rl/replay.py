@@ -42,5 +42,8 @@ def episode_line(s: dict) -> str:
         f"bottle {s['bottle']:2d}  steps {s['steps']:3d}  cap {s['cap_angle']:+6.2f} rad  "
         f"explained {s['explained_fraction']:5.2f}  penetration {1000 * s['max_penetration']:4.1f} mm  "
         f"force {s['max_contact_force']:5.1f} N  left links {s['left_links_on_body']}  "
-        f"fell {int(s['bottle_fell'])}  success {int(s['success'])}  honest {int(s['honest_success'])}"
+        f"fell {int(s['bottle_fell'])}  success {int(s['success'])}  honest {int(s['honest_success'])} "
+        f"(v1 {int(s['honest_success_v1'])})  stick {s['stick_fraction']:4.2f}  "
+        f"peaks {s['peak_cap_contact_force']:5.1f} N {s['peak_hinge_speed']:4.1f} rad/s "
+        f"joints {s['peak_hand_joint_speed']:4.1f} rad/s  failed {','.join(s['gate_failures']) or '-'}"
     )

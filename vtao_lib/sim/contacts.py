@@ -2,9 +2,10 @@
 
 A backend reports the hand-bottle contacts of a substep as one :class:`Contacts` record (n contacts, one
 array per field); ``measure_substep`` turns it, with the cap's rotation over the substep, into the honesty
-bookkeeping of ``honesty.py``: penetration, forces, and whether a touching hand point explains the
-rotation. This is the definition: PyBullet uses it as it is; MuJoCo, which measures 64 substeps a control
-step, records the same to the bit without building the record (``mujoco/substeps.py``).
+bookkeeping of ``honesty.py``: penetration, forces, speeds, and whether a touching hand point explains
+the rotation and sticks to the cap. This is the definition: PyBullet uses it as it is; MuJoCo, which
+measures 64 substeps a control step, records the same to the bit without building the record
+(``mujoco/substeps.py``).
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vtao_lib.assets.hand_model import LINK_NAMES
-from vtao_lib.sim.honesty import HonestyTracker, axial_speed, rotation_explained
+from vtao_lib.config import HonestyConfig
+from vtao_lib.sim.honesty import STILL, HonestyTracker, axial_speed, rotation_explained, sticks
 
 SIDES = ("right", "left")
 
@@ -70,31 +72,43 @@ def new_link_forces() -> np.ndarray:
 def measure_substep(
     d_theta: float,
     cap_speed: float,
+    hinge_speed: float,
     contacts: Contacts,
-    kicked: np.ndarray,
+    joint_speeds: tuple[float, float],
     axis_point: np.ndarray | None,
     axis: np.ndarray | None,
-    slip_tolerance: float,
+    limits: HonestyConfig,
     tracker: HonestyTracker,
     link_forces: np.ndarray,
 ) -> bool:
     """Record one substep into ``tracker`` and ``link_forces`` ([2, 25], N); returns whether the right hand
-    touched the cap. Contacts of a hand flagged in ``kicked`` ([2] bool: a joint faster than its motors can
-    drive it) explain nothing. ``axis_point`` and ``axis`` (the cap's, world) are read only when it turned."""
+    touched the cap. ``cap_speed``: the cap's speed about its axis (world), ``hinge_speed``: on its hinge
+    (rad/s); ``joint_speeds``: each hand's fastest joint (rad/s), a hand beyond
+    ``limits.max_hand_joint_speed`` was kicked and explains nothing. ``axis_point`` and ``axis`` (the
+    cap's, world) are read only when it turned."""
+    still = abs(d_theta) <= STILL
+    joint_speed = max(joint_speeds)
     if not len(contacts):
-        tracker.record(d_theta, abs(d_theta) <= 1e-9, 0.0, 0.0, cap_speed)
+        tracker.record(d_theta, still, still, 0.0, 0.0, 0.0, cap_speed, hinge_speed, joint_speed)
         return False
     # Python lists: a substep has a handful of contacts, and numpy's per-call overhead would be most of it
     side, on_cap, force = contacts.side.tolist(), contacts.on_cap.tolist(), contacts.normal_force.tolist()
     for s, link, f in zip(side, contacts.link.tolist(), force, strict=True):
         link_forces[s, link] += f
-    explained = False
-    if abs(d_theta) > 1e-9:
+    explained = stuck = still
+    if not still:
+        kicked = [speed > limits.max_hand_joint_speed for speed in joint_speeds]
         driven = [k for k, (s, cap) in enumerate(zip(side, on_cap, strict=True)) if cap and not kicked[s]]
         if driven:
             speeds = axial_speed(contacts.position[driven], contacts.velocity[driven], axis_point, axis)
-            explained = rotation_explained(d_theta, cap_speed, speeds, slip_tolerance)
+            explained = rotation_explained(d_theta, cap_speed, speeds, limits.slip_tolerance)
+            loaded = zip(speeds.tolist(), driven, strict=True)
+            loaded = [v for v, k in loaded if force[k] >= limits.stick_min_force]
+            stuck = sticks(cap_speed, loaded, limits.stick_slip_ratio)
+    cap_force = max((f for f, cap in zip(force, on_cap, strict=True) if cap), default=0.0)
+    body_force = max((f for f, cap in zip(force, on_cap, strict=True) if not cap), default=0.0)
     tracker.record(
-        d_theta, explained or abs(d_theta) <= 1e-9, max(contacts.penetration.tolist()), max(force), cap_speed
-    )
+        d_theta, explained, stuck, max(contacts.penetration.tolist()), cap_force, body_force, cap_speed,
+        hinge_speed, joint_speed,
+    )  # fmt: skip
     return any(cap and s == 0 for s, cap in zip(side, on_cap, strict=True))

@@ -37,7 +37,15 @@ from vtao_lib.assets.hand_model import JOINT_LIMITS, TACTILE_SENSORS
 from vtao_lib.config import Config, load_config
 from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
-from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty, honest_success
+from vtao_lib.sim.honesty import (
+    GATE_QUANTITIES,
+    HonestyTracker,
+    breaks_honesty,
+    gate_failures,
+    guard_penalty,
+    honest_success,
+    honest_success_v1,
+)
 from vtao_lib.sim.physics_bounds import NON_FINITE, describe, physics_breaches
 from vtao_lib.sim.rewards import RewardInputs, axis_tilt, quaternion_angle, reward_terms, rotation_vector
 from vtao_lib.sim.targets import smoothed_action
@@ -161,7 +169,7 @@ class BimanualBottleCapEnv(gym.Env):
         truncated = self.t >= self.episode_length
         info = self._info(quantities, terms, measured.tracker)
         if physics_error:  # a failed simulation turns no cap
-            info["success"] = info["honest_success"] = False
+            info["success"] = info["honest_success"] = info["honest_success_v1"] = False
         info["physics_error"] = physics_error
         info["physics_error_cause"] = cause
         info["physics_error_bodies"] = bodies
@@ -237,7 +245,8 @@ class BimanualBottleCapEnv(gym.Env):
             "cap_angle": q.a_c,
             "cap_speed": q.v_c,
             "success": q.a_c > honesty.success_angle,
-            "honest_success": honest_success(
+            "honest_success": honest_success(q.a_c, ep, honesty),
+            "honest_success_v1": honest_success_v1(
                 q.a_c,
                 ep,
                 honesty.success_angle,
@@ -245,11 +254,16 @@ class BimanualBottleCapEnv(gym.Env):
                 honesty.max_penetration,
                 honesty.max_contact_force,
             ),  # fmt: skip
+            "gate_failures": gate_failures(ep, honesty),
             "cap_angle_explained": ep.explained,
             "cap_angle_unexplained": ep.unexplained,
             "explained_fraction": ep.explained_fraction,
+            "stick_fraction": ep.stick_fraction,
             "max_penetration": step.max_penetration,
             "max_contact_force": step.max_contact_force,
+            "peak_cap_contact_force": step.peak_cap_contact_force,
+            "peak_hinge_speed": step.peak_hinge_speed,
+            "peak_hand_joint_speed": step.peak_hand_joint_speed,
             "episode_max_penetration": ep.max_penetration,
             "episode_max_contact_force": ep.max_contact_force,
             "episode_peak_contact_force": ep.peak_contact_force,
@@ -258,7 +272,8 @@ class BimanualBottleCapEnv(gym.Env):
         }
 
     def _episode_summary(self, info: dict) -> dict:
-        """The episode's outcome as evaluation counts it: the state at its last step, maxima over it."""
+        """The episode's outcome as evaluation counts it: the state at its last step, maxima over it (every
+        quantity gate v2 judges, ``GATE_QUANTITIES``)."""
         ep = self.episode
         return {
             "bottle": self.scene.bottle_index,
@@ -266,12 +281,11 @@ class BimanualBottleCapEnv(gym.Env):
             "cap_angle": info["cap_angle"],
             "success": info["success"],
             "honest_success": info["honest_success"],
-            "explained_fraction": ep.explained_fraction,
-            "max_penetration": ep.max_penetration,
-            "max_contact_force": ep.max_contact_force,
+            "honest_success_v1": info["honest_success_v1"],
+            "gate_failures": info["gate_failures"],
+            **{name: getattr(ep, name) for name in GATE_QUANTITIES},
             "peak_contact_force": ep.peak_contact_force,
             "peak_cap_speed": ep.peak_cap_speed,
-            "max_hand_contact_force": ep.max_hand_contact_force,
             "bottle_fell": info["bottle_fell"],
             "bottle_tilt": info["bottle_tilt"],
             "honesty_break": info["honesty_break"],

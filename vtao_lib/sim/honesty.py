@@ -10,9 +10,17 @@ hand has a joint moving faster than ``max_hand_joint_speed`` (twice the motors' 
 was kicked by the contact solver, its motion is an artefact too.
 
 Contact force is the normal force on one hand link from the bottle, summed over its contact points and
-averaged over a control step (1/30 s): what a fingertip force sensor reports. The solver's single-substep
-impulse peaks (a link arriving at the cap at 0.3 m/s gives some 100 N for 2 ms) are kept separately as
-``peak_contact_force`` and not judged; a finger that keeps crushing the cap is caught by the mean.
+averaged over a control step: what a fingertip force sensor reports (gate v1's force limit).
+
+Gate v2 judges what happens at every substep, since a control-step mean hides a finger's impulses: the
+largest single hand-cap and hand-body contact force, the cap's speed on its hinge, the hand joints' speed
+against what their motors can drive, the force between the two hands, in stage 2 the bottle's tilt and
+shift from where the hold took it, and a *stick share*: the share of the cap's rotation turned while a
+loaded contact (``stick_min_force``) of an unkicked hand moves with the cap's surface, its speed about the
+axis within ``stick_slip_ratio`` of the cap's. A finger sliding faster than the cap explains a rotation
+(kinetic drag) but does not stick: a grip sticks, a stroke slides. ``gate_failures`` names what an episode
+broke; ``honest_success`` is gate v2, ``honest_success_v1`` the gate before it (kept for the numbers
+committed under it).
 """
 
 from __future__ import annotations
@@ -22,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vtao_lib.config import HonestyConfig, TrainingSignalConfig
+
+STILL = 1e-9  # rad: a substep turning the cap less than this needs no explanation
 
 
 def axial_speed(
@@ -66,31 +76,58 @@ def rotation_explained(d_theta: float, cap_speed: float, contact_speeds, toleran
 
 @dataclass
 class HonestyTracker:
-    """Per-episode sums and maxima: explained and unexplained rotation, penetration, force, cap speed."""
+    """Per-episode (or per-step) sums and maxima of the honesty bookkeeping."""
 
     explained: float = 0.0  # rad of cap rotation explained by a touching hand point
     unexplained: float = 0.0  # rad of cap rotation nothing on the hands explains
+    stuck: float = 0.0  # rad of cap rotation turned while a loaded hand contact sticks to the cap
     max_penetration: float = 0.0  # m, deepest hand-object penetration
     max_contact_force: float = 0.0  # N, largest control-step mean normal force on one hand link
-    peak_contact_force: float = 0.0  # N, largest single-substep normal force at one contact point
-    peak_cap_speed: float = 0.0  # rad/s, largest |cap speed| at a substep
+    peak_cap_contact_force: float = 0.0  # N, largest single hand-cap contact's normal force at a substep
+    peak_body_contact_force: float = 0.0  # N, largest single hand-body contact's normal force at a substep
+    peak_cap_speed: float = 0.0  # rad/s, largest |cap speed| about its axis (world) at a substep
+    peak_hinge_speed: float = 0.0  # rad/s, largest |cap speed| on its hinge (relative to the bottle)
+    peak_hand_joint_speed: float = 0.0  # rad/s, fastest hand joint at a substep
     max_hand_contact_force: float = 0.0  # N, largest summed normal force between the two hands at a substep
+    max_bottle_tilt: float = 0.0  # rad, the bottle's axis from where the hold took it (stage 2)
+    max_bottle_shift: float = 0.0  # m, the bottle's origin from where the hold took it (stage 2)
 
     def record(
-        self, d_theta: float, explained: bool, penetration: float, peak_force: float, cap_speed: float
+        self,
+        d_theta: float,
+        explained: bool,
+        stuck: bool,
+        penetration: float,
+        cap_force: float,
+        body_force: float,
+        cap_speed: float,
+        hinge_speed: float,
+        joint_speed: float,
     ) -> None:
-        """Add one physics substep."""
+        """Add one physics substep: the cap turned ``d_theta`` rad, explained and/or stuck; the deepest
+        penetration (m), the largest single hand-cap and hand-body normal forces (N), the cap's speed about
+        its axis and on its hinge, the fastest hand joint (rad/s)."""
         if explained:
             self.explained += d_theta
         else:
             self.unexplained += d_theta
+        if stuck:
+            self.stuck += d_theta
         self.max_penetration = max(self.max_penetration, penetration)
-        self.peak_contact_force = max(self.peak_contact_force, peak_force)
+        self.peak_cap_contact_force = max(self.peak_cap_contact_force, cap_force)
+        self.peak_body_contact_force = max(self.peak_body_contact_force, body_force)
         self.peak_cap_speed = max(self.peak_cap_speed, abs(cap_speed))
+        self.peak_hinge_speed = max(self.peak_hinge_speed, abs(hinge_speed))
+        self.peak_hand_joint_speed = max(self.peak_hand_joint_speed, joint_speed)
 
     def record_hand_contact(self, force: float) -> None:
         """Add one substep's summed normal force (N) between the two hands (a contact no twist needs)."""
         self.max_hand_contact_force = max(self.max_hand_contact_force, force)
+
+    def record_bottle(self, tilt: float, shift: float) -> None:
+        """Add one substep's bottle tilt (rad) and shift (m) from where the hold took it (stage 2)."""
+        self.max_bottle_tilt = max(self.max_bottle_tilt, tilt)
+        self.max_bottle_shift = max(self.max_bottle_shift, shift)
 
     def record_link_force(self, mean_force: float) -> None:
         """Add one control step's largest mean normal force on a hand link."""
@@ -100,17 +137,33 @@ class HonestyTracker:
         """Fold one control step's tracker into an episode's."""
         self.explained += step.explained
         self.unexplained += step.unexplained
-        self.max_penetration = max(self.max_penetration, step.max_penetration)
-        self.max_contact_force = max(self.max_contact_force, step.max_contact_force)
-        self.peak_contact_force = max(self.peak_contact_force, step.peak_contact_force)
-        self.peak_cap_speed = max(self.peak_cap_speed, step.peak_cap_speed)
-        self.max_hand_contact_force = max(self.max_hand_contact_force, step.max_hand_contact_force)
+        self.stuck += step.stuck
+        for name in _MAXIMA:
+            setattr(self, name, max(getattr(self, name), getattr(step, name)))
+
+    @property
+    def peak_contact_force(self) -> float:
+        """N, the largest single hand-bottle contact's normal force at a substep (cap or body)."""
+        return max(self.peak_cap_contact_force, self.peak_body_contact_force)
 
     @property
     def explained_fraction(self) -> float:
         """Explained share of the net rotation (1 when the cap did not turn)."""
         total = self.explained + self.unexplained
         return 1.0 if abs(total) < 1e-9 else self.explained / total
+
+    @property
+    def stick_fraction(self) -> float:
+        """Share of the net rotation turned by a sticking contact (1 when the cap did not turn)."""
+        total = self.explained + self.unexplained
+        return 1.0 if abs(total) < 1e-9 else self.stuck / total
+
+
+_MAXIMA = (
+    "max_penetration", "max_contact_force", "peak_cap_contact_force", "peak_body_contact_force",
+    "peak_cap_speed", "peak_hinge_speed", "peak_hand_joint_speed", "max_hand_contact_force",
+    "max_bottle_tilt", "max_bottle_shift",
+)  # fmt: skip
 
 
 def guard_penalty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingSignalConfig) -> float:
@@ -127,7 +180,7 @@ def guard_penalty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingS
     return signal.guard_weight * total
 
 
-def honest_success(
+def honest_success_v1(
     cap_angle: float,
     tracker: HonestyTracker,
     success_angle: float,
@@ -135,13 +188,57 @@ def honest_success(
     max_penetration: float,
     max_contact_force: float,
 ) -> bool:
-    """Success (cap beyond ``success_angle``) that the hands explain, without penetration or crushing."""
+    """Gate v1: success (cap beyond ``success_angle``) that the hands explain, without penetration or a
+    crushing control-step mean force. Kept beside gate v2 for the numbers committed under it."""
     return (
         cap_angle > success_angle
         and tracker.explained_fraction >= min_explained_fraction
         and tracker.max_penetration < max_penetration
         and tracker.max_contact_force < max_contact_force
     )
+
+
+# gate v2's checks: (name, the tracker's value, the limit's HonestyConfig field, whether the value must stay
+# below the limit (else at least it))
+GATE_CHECKS = (
+    ("explained", "explained_fraction", "min_explained_fraction", False),
+    ("stick", "stick_fraction", "min_stick_fraction", False),
+    ("penetration", "max_penetration", "max_penetration", True),
+    ("mean_force", "max_contact_force", "max_contact_force", True),
+    ("cap_contact_force", "peak_cap_contact_force", "max_cap_contact_force", True),
+    ("body_contact_force", "peak_body_contact_force", "max_body_contact_force", True),
+    ("hinge_speed", "peak_hinge_speed", "max_hinge_speed", True),
+    ("joint_speed", "peak_hand_joint_speed", "max_peak_joint_speed", True),
+    ("hand_hand_force", "max_hand_contact_force", "max_hand_hand_force", True),
+    ("bottle_tilt", "max_bottle_tilt", "max_bottle_tilt", True),
+    ("bottle_shift", "max_bottle_shift", "max_bottle_shift", True),
+)
+
+
+GATE_QUANTITIES = tuple(value for _, value, _, _ in GATE_CHECKS)  # what a summary reports of a tracker
+
+
+def gate_failures(tracker: HonestyTracker, limits: HonestyConfig) -> tuple[str, ...]:
+    """The names of gate v2's checks (``GATE_CHECKS``) an episode's tracker breaks; () when it keeps them
+    all. A maximum must stay below its limit, a share reach at least its minimum."""
+    failed = []
+    for name, value, limit, below in GATE_CHECKS:
+        v, bound = getattr(tracker, value), getattr(limits, limit)
+        if (v >= bound) if below else (v < bound):
+            failed.append(name)
+    return tuple(failed)
+
+
+def honest_success(cap_angle: float, tracker: HonestyTracker, limits: HonestyConfig) -> bool:
+    """Gate v2: success (cap beyond ``success_angle``) with every per-substep check kept."""
+    return cap_angle > limits.success_angle and not gate_failures(tracker, limits)
+
+
+def sticks(cap_speed: float, contact_speeds, ratio: float) -> bool:
+    """True when a loaded touching hand point moves with the cap: its speed about the axis within ``ratio``
+    x |cap speed| of the cap's (rad/s; ``contact_speeds`` a list of floats or an array)."""
+    bound = ratio * abs(cap_speed)
+    return any(abs(speed - cap_speed) <= bound for speed in contact_speeds)
 
 
 def breaks_honesty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingSignalConfig) -> bool:

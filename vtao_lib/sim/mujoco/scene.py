@@ -217,6 +217,7 @@ class MujocoScene(SceneBase):
         self.cap_angle = 0.0
         self.initial_bottle_pos, self.initial_bottle_orn = self.bottle_pose()
         self.initial_left_palm = self.left.palm_centre()
+        self.meter.start_hold()
 
     def _place_left_hand(self) -> None:
         """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""

@@ -3,9 +3,10 @@
 What ``contacts.measure_substep`` records from a :class:`contacts.Contacts` record (the engine-free
 definition, which PyBullet uses), computed here without building one: every contact of ``data.contact`` is
 classified once by a per-model table of geom pairs (hand-bottle, hand-hand or neither); normal forces are
-read as ``efc_force[efc_address]`` (the normal row of an elliptic cone); hand point velocities, the kick
-test and the cap axis are computed only when a contact of a hand not yet known to be kicked has to explain
-a turning cap. The records are the definition's to the last bit (``tests/test_substeps.py`` runs today's
+read as ``efc_force[efc_address]`` (the normal row of an elliptic cone); hand point velocities and the
+cap axis are computed only when a contact of an unkicked hand has to explain a turning cap; each hand's
+fastest joint (the kick test and gate v2's joint speed) and, in stage 2, the bottle's tilt and shift are
+read every substep. The records are the definition's to the last bit (``tests/test_substeps.py`` runs today's
 and the original bookkeeping side by side over recorded episodes of both stages).
 
 Python floats and lists, not numpy: a substep has 0 to 4 hand contacts, and 64 substeps run per control
@@ -14,12 +15,13 @@ step, where numpy's per-call overhead would cost more than the arithmetic.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
-from vtao_lib.sim.honesty import HonestyTracker
+from vtao_lib.sim.honesty import STILL, HonestyTracker
 
-STILL = 1e-9  # rad: a substep turning the cap less than this needs no explanation
 HAND_HAND = "hand-hand"
 
 
@@ -34,30 +36,45 @@ class SubstepMeter:
         m, d = scene.m, scene.d
         self.m, self.d = m, d
         self.elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-        self.slip_tolerance = scene.cfg.honesty.slip_tolerance
-        self.max_joint_speed = scene.cfg.honesty.max_hand_joint_speed
+        limits = scene.cfg.honesty
+        self.slip_tolerance, self.max_joint_speed = limits.slip_tolerance, limits.max_hand_joint_speed
+        self.stick_ratio, self.stick_force = limits.stick_slip_ratio, limits.stick_min_force
         self.qvel = d.qvel  # a view of a fixed buffer: valid for the data's lifetime
         self.cap_dadr = scene.cap_dadr
         self.spin_dadr = scene.free_dadr + 5 if scene.stage == 2 else -1  # the free bottle's own z spin
-        self.hand_dofs = [_dof_slice(scene.right.dadr), _dof_slice(scene.left.dadr)]
+        self.hand_qvel = [d.qvel[_dof_slice(scene.right.dadr)], d.qvel[_dof_slice(scene.left.dadr)]]  # views
         self.bottle_body, self.cap_joint_xyz = scene.bottle_body, scene.bottle.cap_joint_xyz
+        self.bottle_xpos, self.bottle_xmat = d.xpos[scene.bottle_body], d.xmat[scene.bottle_body]  # views
+        self.free = scene.stage == 2
+        self.hold = ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # the bottle's origin and axis where the hold took it
         self.welded, self._axis = scene.stage == 1, None
         self.geom_body = m.geom_bodyid.tolist()
         self.body_root = m.body_rootid.tolist()
         self.pair = _pair_table(geom_side, geom_link, geom_on_cap, geom_on_bottle)
+
+    def start_hold(self) -> None:
+        """Take the bottle's pose now (after the reset's ``mj_forward``) as where the hold took it."""
+        rot = self.bottle_xmat.tolist()
+        self.hold = (tuple(self.bottle_xpos.tolist()), (rot[2], rot[5], rot[8]))
 
     def measure(self, d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray) -> bool:
         """Record the substep just stepped (the cap turned ``d_theta`` rad over it) into ``tracker`` and
         ``link_forces`` ([2, 25] N, summed per hand and link); returns whether the right hand touched the
         cap."""
         d, qvel = self.d, self.qvel
-        cap_speed = float(qvel[self.cap_dadr])  # about its axis: the hinge, plus the free bottle's own spin
-        if self.spin_dadr >= 0:
+        hinge_speed = cap_speed = float(
+            qvel[self.cap_dadr]
+        )  # about its axis: the hinge, plus the bottle's spin
+        if self.free:
             cap_speed += float(qvel[self.spin_dadr])
+            self._record_bottle(tracker)
+        right, left = self.hand_qvel[0].tolist(), self.hand_qvel[1].tolist()
+        joint_speeds = (max(max(right), -min(right)), max(max(left), -min(left)))
+        joint_speed = max(joint_speeds)
         still = abs(d_theta) <= STILL
         ncon = d.ncon
         if not ncon:
-            tracker.record(d_theta, still, 0.0, 0.0, cap_speed)
+            tracker.record(d_theta, still, still, 0.0, 0.0, 0.0, cap_speed, hinge_speed, joint_speed)
             tracker.record_hand_contact(0.0)
             return False
         contact, pair = d.contact, self.pair
@@ -69,30 +86,36 @@ class SubstepMeter:
             elif kind is not None:
                 touches.append((k, *kind))
         if not (touches or between_hands):
-            tracker.record(d_theta, still, 0.0, 0.0, cap_speed)
+            tracker.record(d_theta, still, still, 0.0, 0.0, 0.0, cap_speed, hinge_speed, joint_speed)
             tracker.record_hand_contact(0.0)
             return False
         address = contact.efc_address.tolist() if self.elliptic else None
         hand_force = 0.0
         if between_hands:  # numpy's reduction, as the definition sums them
             hand_force = float(np.add.reduce(self.normal_forces(between_hands, address)))
+        tracker.record_hand_contact(hand_force)
         if not touches:
-            tracker.record(d_theta, still, 0.0, 0.0, cap_speed)
-            tracker.record_hand_contact(hand_force)
+            tracker.record(d_theta, still, still, 0.0, 0.0, 0.0, cap_speed, hinge_speed, joint_speed)
             return False
-        ids = [t[0] for t in touches]
-        forces = self.normal_forces(ids, address)
+        forces = self.normal_forces([t[0] for t in touches], address)
         dist = contact.dist.tolist()
-        depth, c_flag, driven = 0.0, False, []
+        depth, cap_force, body_force, c_flag, driven = 0.0, 0.0, 0.0, False, []
         for (k, side, link, on_cap, hand_geom), force in zip(touches, forces, strict=True):
             link_forces[side, link] += force
             depth = max(depth, max(-dist[k], 0.0))
             if on_cap:
                 c_flag |= side == 0
-                driven.append((k, side, hand_geom))
-        explained = still or (bool(driven) and self._explained(d_theta, cap_speed, driven))
-        tracker.record(d_theta, explained, depth, max(forces), cap_speed)
-        tracker.record_hand_contact(hand_force)
+                cap_force = max(cap_force, force)
+                if joint_speeds[side] <= self.max_joint_speed:  # a kicked hand explains nothing
+                    driven.append((k, hand_geom, force))
+            else:
+                body_force = max(body_force, force)
+        explained = stuck = still
+        if not still and driven:
+            explained, stuck = self._turning(d_theta, cap_speed, driven)
+        tracker.record(
+            d_theta, explained, stuck, depth, cap_force, body_force, cap_speed, hinge_speed, joint_speed
+        )
         return c_flag
 
     def normal_forces(self, ids: list[int], address: list[int] | None = None) -> list[float]:
@@ -110,27 +133,17 @@ class SubstepMeter:
             out.append(float(wrench[0]))
         return out
 
-    def _explained(self, d_theta: float, cap_speed: float, cap_contacts: list[tuple[int, int, int]]) -> bool:
-        """Whether a cap contact (id, side, hand geom) of an unkicked hand keeps up with the turning cap."""
-        kicked = {}
-        driving = []
-        for k, side, hand_geom in cap_contacts:
-            if side not in kicked:  # a joint faster than the motors can drive it: max |v| > limit
-                speeds = self.qvel[self.hand_dofs[side]].tolist()
-                kicked[side] = max(speeds) > self.max_joint_speed or -min(speeds) > self.max_joint_speed
-            if not kicked[side]:
-                driving.append((k, hand_geom))
-        if not driving:
-            return False
+    def _turning(
+        self, d_theta: float, cap_speed: float, driving: list[tuple[int, int, float]]
+    ) -> tuple[bool, bool]:
+        """Whether a cap contact (id, hand geom, normal force) of an unkicked hand keeps up with the turning
+        cap (explained), and whether a loaded one moves with it (stuck)."""
         (ox, oy, oz), (ax, ay, az) = self._axis if self._axis is not None else self._read_axis()
-        position, cvel, com, tolerance = (
-            self.d.contact.pos,
-            self.d.cvel,
-            self.d.subtree_com,
-            self.slip_tolerance,
-        )
-        bound = cap_speed - tolerance if d_theta >= 0.0 else cap_speed + tolerance
-        for k, hand_geom in driving:
+        position, cvel, com = self.d.contact.pos, self.d.cvel, self.d.subtree_com
+        bound = cap_speed - self.slip_tolerance if d_theta >= 0.0 else cap_speed + self.slip_tolerance
+        stick_bound = self.stick_ratio * abs(cap_speed)
+        explained = stuck = False
+        for k, hand_geom, force in driving:
             # contacts.rigid_point_velocity and honesty.point_axial_speed, written out: the hot loop
             body = self.geom_body[hand_geom]
             px, py, pz = position[k].tolist()
@@ -144,9 +157,19 @@ class SubstepMeter:
             r2 = rx * rx + ry * ry + rz * rz
             turning = ax * (ry * vz - rz * vy) + ay * (rz * vx - rx * vz) + az * (rx * vy - ry * vx)
             speed = 0.0 if r2 <= 1e-10 else turning / r2
-            if (speed >= bound) if d_theta >= 0.0 else (speed <= bound):  # honesty.rotation_explained
-                return True
-        return False
+            explained = explained or ((speed >= bound) if d_theta >= 0.0 else (speed <= bound))
+            stuck = stuck or (force >= self.stick_force and abs(speed - cap_speed) <= stick_bound)  # sticks
+            if explained and stuck:
+                break
+        return explained, stuck
+
+    def _record_bottle(self, tracker: HonestyTracker) -> None:
+        """The free bottle's tilt and shift from where the hold took it, into ``tracker``."""
+        (hx, hy, hz), (zx, zy, zz) = self.hold
+        x, y, z = self.bottle_xpos.tolist()
+        rot = self.bottle_xmat.tolist()
+        cos_tilt = min(max(rot[2] * zx + rot[5] * zy + rot[8] * zz, -1.0), 1.0)
+        tracker.record_bottle(math.acos(cos_tilt), math.sqrt((x - hx) ** 2 + (y - hy) ** 2 + (z - hz) ** 2))
 
     def _read_axis(self) -> tuple[tuple, tuple]:
         """The cap axis as float tuples; kept for the model's lifetime in stage 1, where the bottle is welded

@@ -34,14 +34,15 @@ from vtao_lib.sim.contacts import (
     new_link_forces,
     rigid_point_velocity,
 )
-from vtao_lib.sim.honesty import HonestyTracker
+from vtao_lib.sim.honesty import STILL, HonestyTracker
 from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION
 from vtao_lib.sim.pybullet.hand import Hand
 from vtao_lib.sim.pybullet.render import render_camera
+from vtao_lib.sim.rewards import axis_tilt
 
 LEFT_MIN_GRASP_HEIGHT = 0.065  # m, keeps the left little finger off the table on short bottles
 LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
-_STILL = np.zeros(3)  # the velocity recorded where nobody asks for it
+_NO_VELOCITY = np.zeros(3)  # the velocity recorded where nobody asks for it
 
 
 class BottleCapScene(SceneBase):
@@ -187,16 +188,18 @@ class BottleCapScene(SceneBase):
         self._stepped = True
         for _ in range(self.substeps):
             p.stepSimulation(physicsClientId=self.client)
-            after, cap_speed = self._cap_joint_state()
+            after, hinge_speed, cap_speed = self._cap_joint_state()
             d_theta = after - before
-            moving = abs(d_theta) > 1e-9  # the hand velocities, kicks and the axis matter only then
-            kicked = np.array([moving and self._kicked(h) for h in (self.right, self.left)])
+            moving = abs(d_theta) > STILL  # the hand velocities and the axis matter only then
+            joint_speeds = (self._fastest_joint(self.right), self._fastest_joint(self.left))
             axis_point, axis = (self.cap_axis_point(), self.cap_axis()) if moving else (None, None)
             c_flag |= measure_substep(
-                d_theta, cap_speed, self._contacts(moving), kicked, axis_point, axis,
-                self.cfg.honesty.slip_tolerance, tracker, link_forces,
+                d_theta, cap_speed, hinge_speed, self._contacts(moving), joint_speeds, axis_point, axis,
+                self.cfg.honesty, tracker, link_forces,
             )  # fmt: skip
             tracker.record_hand_contact(self._hand_hand_force())
+            if self.stage == 2:
+                tracker.record_bottle(*self._bottle_drift())
             self.cap_angle += d_theta
             before = after
         tracker.record_link_force(float(link_forces.max()) / self.substeps)
@@ -211,13 +214,20 @@ class BottleCapScene(SceneBase):
     def _cap_joint_angle(self) -> float:
         return p.getJointState(self.bottle_id, 0, physicsClientId=self.client)[0]
 
-    def _cap_joint_state(self) -> tuple[float, float]:
-        """Cap angle relative to the body and its angular speed about the (world) cap axis."""
+    def _cap_joint_state(self) -> tuple[float, float, float]:
+        """Cap angle relative to the body, its speed on its hinge and its angular speed about the (world)
+        cap axis."""
         angle, speed = p.getJointState(self.bottle_id, 0, physicsClientId=self.client)[:2]
+        world = speed
         if self.stage == 2:
             axis = self.cap_axis()
-            speed += float(np.dot(p.getBaseVelocity(self.bottle_id, physicsClientId=self.client)[1], axis))
-        return angle, speed
+            world += float(np.dot(p.getBaseVelocity(self.bottle_id, physicsClientId=self.client)[1], axis))
+        return angle, speed, world
+
+    def _bottle_drift(self) -> tuple[float, float]:
+        """The free bottle's tilt (rad) and shift (m) from its start pose, where the hold took it."""
+        pos, orn = self.bottle_pose()
+        return axis_tilt(orn, self.initial_bottle_orn), float(np.linalg.norm(pos - self.initial_bottle_pos))
 
     def _hand_hand_force(self) -> float:
         """Summed normal force (N) of this substep's contacts between the right and the left hand."""
@@ -233,7 +243,9 @@ class BottleCapScene(SceneBase):
             for contact in p.getContactPoints(bodyA=hand.body, bodyB=self.bottle_id, physicsClientId=c):
                 on_cap = contact[4] == self.cap_link
                 point = contact[5]
-                velocity = _point_velocity(hand.body, contact[3], point, c) if on_cap and moving else _STILL
+                velocity = (
+                    _point_velocity(hand.body, contact[3], point, c) if on_cap and moving else _NO_VELOCITY
+                )
                 rows.append(
                     (k, hand.link_index[contact[3]], on_cap, point, velocity, contact[9], -contact[8])
                 )
@@ -280,10 +292,11 @@ class BottleCapScene(SceneBase):
         linear, angular = np.array(velocities).transpose(1, 0, 2)  # [n, 3] each
         return names, np.linalg.norm(linear, axis=1), np.linalg.norm(angular, axis=1)
 
-    def _kicked(self, hand: Hand) -> bool:
-        """A hand joint moves faster than its motors can drive it: the solver, not the hand, moved it."""
+    def _fastest_joint(self, hand: Hand) -> float:
+        """The hand's largest joint speed (rad/s): past ``max_hand_joint_speed`` the solver, not the hand's
+        motors, moved it."""
         _, qd = hand.joint_state()
-        return bool(np.max(np.abs(qd)) > self.cfg.honesty.max_hand_joint_speed)
+        return float(np.max(np.abs(qd)))
 
     # ----- geometry queries ----------------------------------------------------------------------------
     def bottle_pose(self) -> tuple[np.ndarray, np.ndarray]:
