@@ -28,6 +28,7 @@ from scipy.spatial.transform import Rotation
 
 from vtao_lib.config import Config, load_config, with_substeps_scaled
 from vtao_lib.figures.rl import rollout_strip
+from vtao_lib.provenance import provenance
 from vtao_lib.rl.rollout import record_frames
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.pinch_gait import scripted_actions
@@ -96,7 +97,8 @@ def scripted_strip(cfg: Config, stage: int, bottle: int, path: Path) -> Path:
             plan.extend(scripted_actions(env))
         return plan.pop(0)
 
-    return rollout_strip(record_frames(env, act, STRIP_FRAMES, EVAL_SEED + 100 * bottle), path)
+    frames = record_frames(env, act, STRIP_FRAMES, EVAL_SEED + 100 * bottle)
+    return rollout_strip(frames, path, provenance(cfg, "benchmarks/gait_protocol.py"))
 
 
 def run(config: str, cfg: Config, episodes_per_bottle: int, stage: int, substeps_factor: int) -> dict:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 import torch
+from bench_common import with_provenance
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import VecNormalize
@@ -27,6 +28,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from vtao_lib.config import load_config, to_dict, with_substeps_scaled
 from vtao_lib.figures.rl import rollout_strip
 from vtao_lib.figures.study import plot_training_curves
+from vtao_lib.provenance import provenance
 from vtao_lib.rl.episode_stats import EpisodeStatsCallback, append_csv_row, window_means
 from vtao_lib.rl.learners import make_learner
 from vtao_lib.study.learners import (
@@ -132,16 +134,21 @@ def _atomic(write, path: Path, suffix: str) -> None:
 def make_figures(cfg, out: Path, figures: Path, evals: list, stage1: tuple, stage2: tuple) -> list[str]:
     """Training curves and a frame strip of each stage's final policy; returns the paths."""
     curve = pd.read_csv(out / "curve.csv")
-    paths = [plot_training_curves(curve, evals, cfg.env.honesty, figures / f"learnability_{cfg.name}.png")]
+    made_by = provenance(cfg, "benchmarks/learnability.py")
+    paths = [
+        plot_training_curves(curve, evals, cfg.env.honesty, figures / f"learnability_{cfg.name}.png", made_by)
+    ]
     for stage, (model, norm) in enumerate((stage1, stage2), start=1):
         frames = rollout_frames(model, norm, cfg, stage, 8, 30_000)
-        paths.append(rollout_strip(frames, figures / f"learnability_{cfg.name}_stage{stage}_frames.png"))
+        paths.append(
+            rollout_strip(frames, figures / f"learnability_{cfg.name}_stage{stage}_frames.png", made_by)
+        )
     return [str(path) for path in paths]
 
 
 def publish(result: dict, out: Path, report: Path, profile: str) -> str:
     """Write the result JSON into ``out`` and, with the curve CSV, into ``report``; returns the JSON text."""
-    text = json.dumps(result, indent=2, default=float)
+    text = json.dumps(with_provenance(result), indent=2, default=float)
     report.mkdir(parents=True, exist_ok=True)
     for path in (out / "learnability.json", report / f"learnability_{profile}.json"):
         _atomic(lambda tmp, path=path: Path(tmp).write_text(text), path, ".json")

@@ -167,6 +167,7 @@ def run(variant: str, threads: list[int], repeats: int) -> dict:
     }
     return {
         "benchmark": "model_speed",
+        "config": list(PROFILES.values()),
         "variant": variant,
         "device": "cpu",
         "repeats": repeats,

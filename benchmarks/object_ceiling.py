@@ -137,6 +137,7 @@ def main() -> None:
     true_valid = np.concatenate([valid[i]["object_state"][None].numpy() for i in range(len(valid))])
     mean = mean_errors(np.tile(shift, (len(valid), 1)), true_valid.astype(np.float64))
     result = {
+        "config": None,
         "dataset": str(args.dataset),
         "frames": {"train": len(train), "valid": len(valid)},
         "training_mean": mean,

@@ -86,7 +86,12 @@ def main() -> None:
     dataset = art / "dataset" / "vtao.h5"
     if not dataset.is_file():
         sys.exit(f"{dataset}: no dataset; run the workflow's dataset rule for profile {cfg.name!r} first")
-    result = {"profile": cfg.name, "dataset": str(dataset), "spread": spread(object_states(dataset))}
+    result = {
+        "config": args.config,
+        "profile": cfg.name,
+        "dataset": str(dataset),
+        "spread": spread(object_states(dataset)),
+    }
     variants = {}
     for name in cfg.variants:
         encoder = art / "pretrain" / name / "encoder.pt"

@@ -25,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import torch  # noqa: E402
-from bench_common import check_target, emit_json, write_text  # noqa: E402
+from bench_common import check_target, emit_json, with_provenance, write_text  # noqa: E402
 from object_understanding import ERRORS, TARGETS, variant_errors  # noqa: E402
 
 from vtao_lib.config import load_config  # noqa: E402
@@ -64,7 +64,7 @@ def main() -> None:
         shutil.copytree(source, run)
     started = time.perf_counter()
     result = json.loads(args.out.read_text()) if args.out.exists() else {"rows": []}
-    result |= {"profile": cfg.name, "variant": args.variant, "dataset": str(dataset)}
+    result |= {"config": args.config, "profile": cfg.name, "variant": args.variant, "dataset": str(dataset)}
     done = {row["epochs"] for row in result["rows"]}
     if cfg.pretrain.epochs not in done:  # the workflow's encoder, before any extension
         result["rows"].append(measured_row(cfg.pretrain.epochs, source, dataset, cfg.seed))
@@ -75,7 +75,7 @@ def main() -> None:
         pretrain(longer, args.variant, dataset, run, log=lambda line: print(line, file=sys.stderr))
         result["rows"].append(measured_row(epochs, run, dataset, cfg.seed))
         result["wall_s"] = round(time.perf_counter() - started, 1)
-        write_text(args.out, json.dumps(result, indent=2) + "\n")
+        write_text(args.out, json.dumps(with_provenance(result), indent=2) + "\n")
         print(f"{epochs} epochs: {json.dumps(result['rows'][-1]['ratio'])}", file=sys.stderr, flush=True)
     emit_json(result, args.out)
 

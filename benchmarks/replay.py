@@ -25,6 +25,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from vtao_lib.config import Config, config_from_dict, load_config, merge_profiles, to_dict
 from vtao_lib.figures.rl import rollout_strip
+from vtao_lib.provenance import provenance, require_commit
 from vtao_lib.rl.learner_inputs import LearnerInputs, learner_inputs
 from vtao_lib.rl.learners import load_learner
 from vtao_lib.rl.replay import episode_line
@@ -93,6 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--strip", type=Path, default=None, help="PNG of the first episode's frames")
     parser.add_argument("--encoder", type=Path, default=None, help="a method's frozen encoder (encoder.pt)")
     args = parser.parse_args(argv)
+    if args.strip is not None:
+        require_commit("benchmarks/replay.py")
     if args.episodes < 1:
         parser.error(f"--episodes: expected a positive number, got {args.episodes}")
     model, norm, cfg, inputs = load_policy(args.policy, args.config, args.encoder)
@@ -104,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(summaries)} episodes: {honest:.0%} honest, {raw:.0%} raw")
     if args.strip is not None:
         frames = rollout_frames(model, norm, cfg, stage, 8, EVAL_SEED, inputs)
-        print(f"frames: {rollout_strip(frames, args.strip)}")
+        print(f"frames: {rollout_strip(frames, args.strip, provenance(cfg, 'benchmarks/replay.py'))}")
     return 0
 
 

@@ -96,6 +96,7 @@ def run(frames: int) -> dict:
     }
     return {
         "benchmark": "retarget_speed",
+        "config": None,
         "frames_per_hand": frames,
         "hands": list(SEEDS),
         "fps": FPS,

@@ -23,17 +23,23 @@ from bench_common import write_text
 
 from vtao_lib.config import load_config
 from vtao_lib.figures import new_figure, save_png
+from vtao_lib.provenance import config_digest, require_commit, run_commit
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURE_PX = (1200, 1050)
 RUNGS = ("first", "30%", "60%")
 
 
+def arm_profile(arm: str) -> Path:
+    """The profile of ``arm`` (``<profile>`` or ``<profile>@<method>``)."""
+    return ROOT / "config" / "study" / f"{arm.partition('@')[0]}.yaml"
+
+
 def arm_settings(arm: str) -> dict:
     """What distinguishes an arm: backend, learner and its inputs (``<arm>@<method>``: one of the paper's
     methods on the arm's design), training signal, critic, prior, the two hands' pre-grasps."""
-    profile, _, method = arm.partition("@")
-    cfg = load_config(ROOT / "config" / "study" / f"{profile}.yaml")
+    method = arm.partition("@")[2]
+    cfg = load_config(arm_profile(arm))
     signal = cfg.env.training_signal
     parts = [
         name
@@ -201,7 +207,17 @@ def plot(
         f"Learnability study, stage {stage} ({bottle}): deterministic evaluation on the 10 seen bottles "
         f"(dashed: {target:.0%} target)"
     )
-    return save_png(fig, path)
+    return save_png(fig, path, arms_provenance(evals.arm.unique()))
+
+
+def arms_provenance(arms) -> dict:
+    """A figure's provenance over many arms: the commit and each arm's resolved configuration by digest."""
+    digests = {arm: config_digest(load_config(arm_profile(arm))) for arm in sorted(arms)}
+    return {
+        "commit": run_commit(),
+        "config": json.dumps(digests),
+        "created_by": "benchmarks/study_summary.py",
+    }
 
 
 def main() -> None:
@@ -211,6 +227,7 @@ def main() -> None:
     parser.add_argument("--runs", default=str(ROOT / "results/benchmarks/learnability"))
     parser.add_argument("--out", default=str(ROOT / "results/benchmarks"))
     args = parser.parse_args()
+    require_commit("benchmarks/study_summary.py")
     table, evals = collect(Path(args.runs))
     out = Path(args.out)
     write_text(out / "learnability_study.csv", table.to_csv(index=False))

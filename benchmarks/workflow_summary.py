@@ -42,6 +42,7 @@ def summarise(profile: str, cores: int, runs: Path | None = None) -> dict:
     target = TARGET_HOURS.get(profile)
     return {
         "benchmark": "workflow_summary",
+        "config": None,
         "profile": profile,
         "cores": cores,
         "rules": {rule: {**e, "minutes": e["seconds"] / 60} for rule, e in sorted(per_rule.items())},

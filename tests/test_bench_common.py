@@ -2,13 +2,17 @@
 
 import json
 import os
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from bench_common import check_target, counted_main, verdict  # noqa: E402
+from bench_common import check_target, counted_main, verdict, with_provenance  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
 
 TARGETS = {"speed": (">=", 400.0), "overhead": ("<=", 0.15)}
 
@@ -41,10 +45,42 @@ def test_counted_main_runs_once_and_writes_the_json(tmp_path, capfd):
         == 0
     )
     assert calls == [("config/default.yaml", 7)]
-    assert json.loads(out.read_text()) == {"steps": 7}
+    written = json.loads(out.read_text())
+    assert written["steps"] == 7 and written["config"] == "config/default.yaml"
+    assert list(written["provenance"]["config"]) == ["config/default.yaml"]
     captured = capfd.readouterr()
-    assert json.loads(captured.out) == {"steps": 7} and "engine chatter" in captured.err
+    assert json.loads(captured.out) == written and "engine chatter" in captured.err
     with pytest.raises(SystemExit):
         counted_main("A benchmark.", run, "steps", 600, "steps", ["--steps", "0"])
     assert "--steps: expected a positive number, got 0" in capfd.readouterr().err
     assert len(calls) == 1
+
+
+def test_a_result_records_commit_resolved_profile_command_and_machine(monkeypatch):
+    head = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    profile = ROOT / "config" / "study" / "baseline_mujoco.yaml"  # inherits baseline.yaml, then default.yaml
+    monkeypatch.setattr(sys, "argv", ["bench.py", "--steps", "3"])
+    record = with_provenance({"config": str(profile), "steps": 3})
+    assert record["steps"] == 3
+    prov = record["provenance"]
+    assert prov["commit"].removesuffix("+dirty") == head and prov["command"] == ["bench.py", "--steps", "3"]
+    resolved = yaml.safe_load(prov["config"][str(profile)])
+    assert resolved["name"] == "study_baseline_mujoco" and resolved["env"]["backend"] == "mujoco"
+    assert (
+        "inherit" not in resolved and "pretrain" in resolved
+    )  # the chain is merged: default.yaml's sections
+    assert (
+        prov["machine"]["nproc"] == len(os.sched_getaffinity(0))
+        and prov["machine"]["cpu_count"] == os.cpu_count()
+    )
+    assert with_provenance({"config": None})["provenance"]["config"] == {}
+
+
+def test_the_profile_comes_from_the_command_line_or_is_asked_for(monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["bench.py", "--config", "config/smoke.yaml", "--steps", "3"])
+    assert list(with_provenance({"steps": 3})["provenance"]["config"]) == ["config/smoke.yaml"]
+    monkeypatch.setattr(sys, "argv", ["bench.py", "--steps", "3"])
+    with pytest.raises(ValueError, match='names the profile it ran as "config"'):
+        with_provenance({"steps": 3})

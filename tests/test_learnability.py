@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from vtao_lib.figures import png_provenance
 from vtao_lib.rl.episode_stats import COLUMNS, WINDOW, append_csv_row, window_means
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,8 +63,10 @@ def test_tiny_budget_run_trains_both_stages_and_reports(tmp_path):
     assert stages[0] == "1" and stages[-1] == "2"
     assert result["stage1"]["final_eval"]["timesteps"] >= 256
     assert json.loads((tmp_path / "report/learnability_smoke.json").read_text()) == result
+    assert list(result["provenance"]["config"]) == [smoke]
     for path in result["figures"]:
         assert Path(path).stat().st_size > 1000
+        assert png_provenance(path)["created_by"] == "benchmarks/learnability.py"
     # A second run of the same config reuses both finished stages instead of training them again.
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert again.returncode == 0, again.stderr[-2000:]

@@ -14,6 +14,7 @@ import torch
 
 from vtao_lib.config import load_config
 from vtao_lib.experiments import get_variant
+from vtao_lib.figures import png_provenance
 from vtao_lib.figures import pretrain as pf
 from vtao_lib.models import build_model
 from vtao_lib.models.encoder import ENCODER, load_encoder, pretrain_config
@@ -21,6 +22,7 @@ from vtao_lib.pretrain import CHECKPOINT, LOSSES, METADATA, TERMS, pretrain
 
 torch.set_num_threads(1)
 SIZE = 32  # px; patch 16: 4 patches
+MADE_BY = {"commit": "0123abc", "config": "seed: 0\n", "created_by": "tests/test_pretrain.py"}
 LENGTHS = {0: 12, 1: 10, 2: 8, 3: 9}  # trajectory -> frames
 LOSS_COLUMNS = ["epoch", "split", "total", *TERMS]
 
@@ -126,14 +128,14 @@ def test_pretrain_figures_of_each_modality(dataset, straight, tmp_path):
     assert get_variant("Base").figure_kinds == ()
     rec = pf.reconstruct(model, pf.validation_batch(model, dataset, count=2))
     paths = [
-        pf.loss_curves(straight / LOSSES, tmp_path / "losses.png"),
-        pf.image_figure(model, rec, tmp_path / "image.png"),
-        pf.tactile_figure(model, rec, tmp_path / "tactile.png"),
-        pf.action_figure(model, rec, tmp_path / "actions.png"),
+        pf.loss_curves(straight / LOSSES, tmp_path / "losses.png", MADE_BY),
+        pf.image_figure(model, rec, tmp_path / "image.png", MADE_BY),
+        pf.tactile_figure(model, rec, tmp_path / "tactile.png", MADE_BY),
+        pf.action_figure(model, rec, tmp_path / "actions.png", MADE_BY),
     ]
     errors = pf.object_errors(model, dataset)
-    paths.append(pf.object_figure(errors, tmp_path / "object.png"))
-    assert all(path.stat().st_size > 0 for path in paths)
+    paths.append(pf.object_figure(errors, tmp_path / "object.png", MADE_BY))
+    assert all(path.stat().st_size > 0 and png_provenance(path) == MADE_BY for path in paths)
     table = pf.object_error_table(errors)
     assert list(table.index) == list(pf.OBJECT_PREDICTORS) and np.isfinite(table.to_numpy()).all()
 

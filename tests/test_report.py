@@ -10,7 +10,7 @@ import pytest
 
 from vtao_lib.eval import stats, tables
 from vtao_lib.experiments import TABLE1_METHODS, TABLE2_COLUMNS, TABLE2_METHODS, VARIANTS, table2_row
-from vtao_lib.figures import new_figure, save_png
+from vtao_lib.figures import new_figure, png_provenance, save_png
 from vtao_lib.figures import report as figs
 
 PROVENANCE = {"config": "seed: 0\n", "commit": "0123abc", "created_by": "tests/test_report.py"}
@@ -267,7 +267,7 @@ def test_figures_are_written_and_deterministic(aggregated, episodes, tmp_path):
     for name in ("VTA", "VTAO"):
         fig = new_figure((90, 60))
         fig.add_subplot().plot([0, 1], [1, 0])
-        pretrain[name] = save_png(fig, tmp_path / f"pretrain_{name}_image.png")
+        pretrain[name] = save_png(fig, tmp_path / f"pretrain_{name}_image.png", PROVENANCE)
     per_bottle = stats.success_rates(episodes, per_bottle=True)
     draws = {
         "training": lambda p: figs.training_curves(progress, p, PROVENANCE),
@@ -279,7 +279,7 @@ def test_figures_are_written_and_deterministic(aggregated, episodes, tmp_path):
     for name, draw in draws.items():
         a, b = draw(tmp_path / "a" / f"{name}.png"), draw(tmp_path / "b" / f"{name}.png")
         assert a.read_bytes() == b.read_bytes(), name
-        assert figs.png_provenance(a) == PROVENANCE and b"Software" not in a.read_bytes()
+        assert png_provenance(a) == PROVENANCE and b"Software" not in a.read_bytes()
     assert png_size(tmp_path / "a" / "training.png") == figs.TRAINING_PX
     assert png_size(tmp_path / "a" / "montage.png") == (
         2 * figs.MONTAGE_TILE_PX[0],

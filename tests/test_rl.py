@@ -22,6 +22,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
 
 from vtao_lib.config import load_config
 from vtao_lib.experiments import VARIANTS
+from vtao_lib.figures import png_provenance
 from vtao_lib.figures import rl as rl_figures
 from vtao_lib.models import build_model
 from vtao_lib.models.encoder import FrozenEncoder, load_encoder
@@ -37,6 +38,7 @@ from vtao_lib.sim.env import BimanualBottleCapEnv
 
 torch.set_num_threads(1)
 SIZE = 32  # px: 4 patches of 16 px
+MADE_BY = {"commit": "0123abc", "config": "seed: 0\n", "created_by": "tests/test_rl.py"}
 EMBED_DIM = 32  # smoke profile's encoder width D
 PROPRIO_DIM = 24  # phi's width in these tests (default 64), distinct from D
 QUIET = dict(log=lambda _: None)
@@ -458,12 +460,12 @@ def test_figures_and_rollout_strip(curriculum_run, encoder_path, tmp_path):
     assert [f["rgb"].shape for f in frames] == [(SIZE, SIZE, 3)] * len(frames)
     assert frames[-1]["step"] <= 10 and all(f["tactile"].shape == (40,) for f in frames)
     paths = [
-        rl_figures.success_curves(rows, cfg.rl.success_window, tmp_path / "curves.png"),
-        rl_figures.reward_curves(rows, tmp_path / "rewards.png"),
-        rl_figures.honesty_curves(rows, cfg.env.honesty, tmp_path / "honesty.png"),
-        rl_figures.rollout_strip(frames, tmp_path / "rollout.png"),
+        rl_figures.success_curves(rows, cfg.rl.success_window, tmp_path / "curves.png", MADE_BY),
+        rl_figures.reward_curves(rows, tmp_path / "rewards.png", MADE_BY),
+        rl_figures.honesty_curves(rows, cfg.env.honesty, tmp_path / "honesty.png", MADE_BY),
+        rl_figures.rollout_strip(frames, tmp_path / "rollout.png", MADE_BY),
     ]
-    assert all(path.stat().st_size > 1000 for path in paths)
+    assert all(path.stat().st_size > 1000 and png_provenance(path) == MADE_BY for path in paths)
 
 
 def test_a_policy_is_evaluated_on_a_folder_of_user_bottles(

@@ -5,6 +5,7 @@ and stages, and the evaluation's run record counts the distinct starts."""
 import csv
 import dataclasses
 import json
+import subprocess
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from vtao_lib.assets.hand_model import JOINT_NAMES, LINK_NAMES
 from vtao_lib.config import load_config
 from vtao_lib.eval.protocol import COLUMNS, episode_seed, run_episode, start_digest, write_rows
+from vtao_lib.provenance import REPO
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.start_pose import (
     LEFT_BASE,
@@ -193,5 +195,7 @@ def test_the_run_record_counts_distinct_starts_and_physics_errors(tmp_path, defa
         "2": {"episodes": 1, "distinct_starts": 1},
     }
     assert record["episodes"] == 4 and record["physics_errors"] == 1
+    head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True)
+    assert record["commit"].removesuffix("+dirty") == head.stdout.strip()  # the commit, never "unknown"
     with open(tmp_path / "0.csv") as f:
         assert tuple(next(csv.reader(f))) == COLUMNS  # the CSV's contract is unchanged

@@ -7,9 +7,11 @@ import pytest
 
 from vtao_lib.assets.bottles import make_bottle_set
 from vtao_lib.config import DEFAULT_PROFILE, load_config
+from vtao_lib.figures import png_provenance
 from vtao_lib.figures import task as tf
 
 SMOKE = DEFAULT_PROFILE.parent / "smoke.yaml"
+MADE_BY = {"commit": "0123abc", "config": "seed: 0\n", "created_by": "tests/test_task_figures.py"}
 
 
 @pytest.fixture(scope="module")
@@ -26,9 +28,9 @@ def png_size(path) -> tuple[int, int]:
 
 def test_bottle_gallery_size_and_reruns(cfg, tmp_path):
     bottles = make_bottle_set(cfg.bottles.seed, cfg.bottles.count)
-    a = tf.bottle_gallery(bottles, tmp_path / "a" / "bottles.png", seen=cfg.bottles.seen)
-    b = tf.bottle_gallery(bottles, tmp_path / "b.png", seen=cfg.bottles.seen)
-    assert png_size(a) == tf.GALLERY_PX
+    a = tf.bottle_gallery(bottles, tmp_path / "a" / "bottles.png", MADE_BY, seen=cfg.bottles.seen)
+    b = tf.bottle_gallery(bottles, tmp_path / "b.png", MADE_BY, seen=cfg.bottles.seen)
+    assert png_size(a) == tf.GALLERY_PX and png_provenance(a) == MADE_BY
     assert a.read_bytes() == b.read_bytes()
     assert b"Software" not in a.read_bytes()
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["bottles.png"]  # no temp file left
@@ -36,14 +38,17 @@ def test_bottle_gallery_size_and_reruns(cfg, tmp_path):
 
 def test_ego_views_size_and_reruns(cfg, tmp_path):
     sizes = [64, 32]
-    a = tf.ego_views(cfg, sizes, tmp_path / "a.png")
-    b = tf.ego_views(cfg, sizes, tmp_path / "b.png")
-    assert png_size(a) == (tf.EGO_PANEL_PX[0] * len(sizes), tf.EGO_PANEL_PX[1])
+    a = tf.ego_views(cfg, sizes, tmp_path / "a.png", MADE_BY)
+    b = tf.ego_views(cfg, sizes, tmp_path / "b.png", MADE_BY)
+    assert (
+        png_size(a) == (tf.EGO_PANEL_PX[0] * len(sizes), tf.EGO_PANEL_PX[1]) and png_provenance(a) == MADE_BY
+    )
     assert a.read_bytes() == b.read_bytes()
 
 
 def test_scene_figure_size(cfg, tmp_path):
-    assert png_size(tf.scene_figure(cfg, tmp_path / "scene.png")) == tf.SCENE_PX
+    path = tf.scene_figure(cfg, tmp_path / "scene.png", MADE_BY)
+    assert png_size(path) == tf.SCENE_PX and png_provenance(path) == MADE_BY
 
 
 def test_scripted_motion_table_and_plot(cfg, tmp_path):
@@ -56,9 +61,9 @@ def test_scripted_motion_table_and_plot(cfg, tmp_path):
     np.testing.assert_allclose(df["reward"], df[list(tf.STAGE1_TERMS)].sum(axis=1), rtol=1e-9, atol=1e-12)
     again = tf.scripted_motion(cfg, steps)
     assert df.equals(again)  # deterministic
-    a = tf.reward_plot(df, tmp_path / "a.png")
-    b = tf.reward_plot(again, tmp_path / "b.png")
-    assert png_size(a) == tf.REWARD_PX
+    a = tf.reward_plot(df, tmp_path / "a.png", MADE_BY)
+    b = tf.reward_plot(again, tmp_path / "b.png", MADE_BY)
+    assert png_size(a) == tf.REWARD_PX and png_provenance(a) == MADE_BY
     assert a.read_bytes() == b.read_bytes()
 
 

@@ -54,7 +54,7 @@ from vtao_lib.data.store import DatasetSchemaError
 from vtao_lib.experiments import Variant, get_variant
 from vtao_lib.models import VTAOModel, build_model, model_summary
 from vtao_lib.models.encoder import ENCODER, ENCODER_FORMAT, resolve_device
-from vtao_lib.provenance import provenance
+from vtao_lib.provenance import provenance, require_commit
 from vtao_lib.run_identity import differences, input_digests, set_aside
 
 CHECKPOINT, METADATA, LOSSES = "checkpoint.pt", "metadata.json", "losses.csv"
@@ -371,6 +371,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--dataset", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
+    require_commit("vtao_lib.pretrain")
     pretrain(load_config(args.config), args.variant, args.dataset, args.out)
 
 

@@ -22,7 +22,7 @@ from vtao_lib.config import Config, load_config
 from vtao_lib.data.capture import capture_shard
 from vtao_lib.data.process import process_paths
 from vtao_lib.data.store import merge_shards, write_shard
-from vtao_lib.provenance import provenance
+from vtao_lib.provenance import provenance, require_commit
 
 
 def shard_trajectories(cfg: Config, shard: int) -> list[int]:
@@ -81,6 +81,7 @@ def main(argv: list[str] | None = None) -> None:
         if name == "merge":
             stage.add_argument("shards", type=Path, nargs="+")
     args = parser.parse_args(argv)
+    require_commit(f"vtao_lib.data.pipeline {args.stage}")
     cfg = load_config(args.config)
     if args.stage == "capture":
         capture(cfg, args.shard, args.raw_root, args.manifest)

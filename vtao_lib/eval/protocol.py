@@ -45,7 +45,7 @@ from vtao_lib.cli import method_parser
 from vtao_lib.config import Config, load_config, with_substeps_scaled
 from vtao_lib.eval.stats import EPISODE_COLUMNS
 from vtao_lib.experiments import get_variant
-from vtao_lib.provenance import git_commit
+from vtao_lib.provenance import require_commit, run_commit
 from vtao_lib.rl.task_design import policy_env
 from vtao_lib.rl.trained_policy import TrainedPolicy, load_trained_policy
 
@@ -223,7 +223,7 @@ def write_rows(rows: list[dict], path: str | Path, cfg: Config | None = None) ->
     if cfg is not None:
         record = {
             "profile": cfg.name,
-            "commit": git_commit(),
+            "commit": run_commit(),
             "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "episodes": len(rows),
             "physics_errors": sum(bool(row["physics_error"]) for row in rows),
@@ -248,6 +248,7 @@ def main(argv: list[str] | None = None) -> None:
         "--workers", type=int, default=None, help="processes (default: evaluation.workers; the job's threads)"
     )
     args = parser.parse_args(argv)
+    require_commit("vtao_lib.eval.protocol")
     cfg = load_config(args.config)
     if args.workers is not None:
         if args.workers < 1:

@@ -4,6 +4,7 @@ sensor activation rates, object-state distributions, trajectory lengths, and rep
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 
 import h5py
@@ -52,7 +53,11 @@ def tactile_strip(tactile: np.ndarray, width: int) -> np.ndarray:
 
 
 def frame_grid(
-    dataset_path: str | os.PathLike, path: str | os.PathLike, demos: int = 4, per_demo: int = 5
+    dataset_path: str | os.PathLike,
+    path: str | os.PathLike,
+    provenance: Mapping,
+    demos: int = 4,
+    per_demo: int = 5,
 ) -> Path:
     """Frames of a few trajectories, each with its tactile readout (right hand above, left below)."""
     with open_h5(dataset_path) as h5:
@@ -70,7 +75,7 @@ def frame_grid(
                 ax.axis("off")
     fig.suptitle("Processed frames; tactile strip: right hand (top), left hand (bottom), red = contact")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 def _robot_renders(raw, joint_pos: np.ndarray, frames: np.ndarray, cfg: Config) -> tuple[np.ndarray, ...]:
@@ -98,6 +103,7 @@ def retargeting_figure(
     dataset_path: str | os.PathLike,
     raw_root: str | os.PathLike,
     path,
+    provenance: Mapping,
     trajectory: int,
     n: int = 3,
 ) -> Path:
@@ -136,7 +142,7 @@ def retargeting_figure(
             if row == 0 and hand == 0:
                 ax.legend(fontsize=7)
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 def tactile_rates(dataset_path: str | os.PathLike) -> pd.DataFrame:
@@ -149,7 +155,7 @@ def tactile_rates(dataset_path: str | os.PathLike) -> pd.DataFrame:
     )
 
 
-def tactile_rate_plot(rates: pd.DataFrame, path: str | os.PathLike) -> Path:
+def tactile_rate_plot(rates: pd.DataFrame, path: str | os.PathLike, provenance: Mapping) -> Path:
     fig = new_figure((1000, 360))
     ax = fig.add_subplot(1, 1, 1)
     x = np.arange(20)
@@ -159,7 +165,7 @@ def tactile_rate_plot(rates: pd.DataFrame, path: str | os.PathLike) -> Path:
     ax.set_ylabel("share of frames in contact")
     ax.legend()
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 def object_states(dataset_path: str | os.PathLike) -> np.ndarray:
@@ -167,7 +173,7 @@ def object_states(dataset_path: str | os.PathLike) -> np.ndarray:
         return np.concatenate([h5["data"][n]["object_state"][:] for n in _demos(h5)])  # (N, 9)
 
 
-def object_state_plot(states: np.ndarray, path: str | os.PathLike) -> Path:
+def object_state_plot(states: np.ndarray, path: str | os.PathLike, provenance: Mapping) -> Path:
     """Histograms of the 9 components of O over all frames."""
     fig = new_figure((900, 620))
     for k, label in enumerate(O_LABELS):
@@ -177,7 +183,7 @@ def object_state_plot(states: np.ndarray, path: str | os.PathLike) -> Path:
         ax.tick_params(labelsize=7)
     fig.suptitle("Object state O: bottle pose in the camera frame (position, rotation vector) and size")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 def trajectory_table(dataset_path: str | os.PathLike) -> pd.DataFrame:
@@ -203,7 +209,7 @@ def trajectory_table(dataset_path: str | os.PathLike) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def length_plot(table: pd.DataFrame, path: str | os.PathLike) -> Path:
+def length_plot(table: pd.DataFrame, path: str | os.PathLike, provenance: Mapping) -> Path:
     fig = new_figure((900, 320))
     for k, (column, label) in enumerate(
         (("seconds", "trajectory length (s)"), ("cap_angle_rad", "cap turned (rad)"))
@@ -213,7 +219,7 @@ def length_plot(table: pd.DataFrame, path: str | os.PathLike) -> Path:
         ax.set_xlabel(label)
         ax.set_ylabel("trajectories")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 def replay_in_env(cfg: Config, dataset_path: str | os.PathLike, trajectories: list[int]) -> pd.DataFrame:

@@ -13,6 +13,7 @@ only for the modalities the variant has (``Variant.figure_kinds``).
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,7 +47,7 @@ OBJECT_PREDICTORS = ("training mean", "model, masked input", "model, full input"
 
 
 # ----- losses -------------------------------------------------------------------------------------------
-def loss_curves(losses_csv: str | os.PathLike, path: str | os.PathLike) -> Path:
+def loss_curves(losses_csv: str | os.PathLike, path: str | os.PathLike, provenance: Mapping) -> Path:
     """Total and per-term losses (train and valid) against the epoch; terms the variant lacks are left out."""
     df = pd.read_csv(losses_csv)
     terms = [name for name in TERM_TITLES if df[name].notna().any()]
@@ -63,7 +64,7 @@ def loss_curves(losses_csv: str | os.PathLike, path: str | os.PathLike) -> Path:
     axes[0].set_ylabel("loss (RMSE, normalised units)")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 # ----- reconstructions of a few validation frames ----------------------------------------------------
@@ -107,7 +108,7 @@ def _show(ax, image: Tensor, title: str) -> None:
     ax.set_axis_off()
 
 
-def image_figure(model: VTAOModel, rec: Reconstruction, path: str | os.PathLike) -> Path:
+def image_figure(model: VTAOModel, rec: Reconstruction, path: str | os.PathLike, provenance: Mapping) -> Path:
     """Per frame: original, masked input, reconstruction, reconstruction with the visible patches pasted.
 
     The decoder predicts per-patch standardised pixels (MAE's norm_pix_loss); as in MAE's visualisation
@@ -133,10 +134,12 @@ def image_figure(model: VTAOModel, rec: Reconstruction, path: str | os.PathLike)
         for ax, (title, images) in zip(row, panels.items(), strict=True):
             _show(ax, images[i], f"{title}\n{frame_title(rec.batch, i)}" if ax is row[0] else title)
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
-def tactile_figure(model: VTAOModel, rec: Reconstruction, path: str | os.PathLike) -> Path:
+def tactile_figure(
+    model: VTAOModel, rec: Reconstruction, path: str | os.PathLike, provenance: Mapping
+) -> Path:
     """Per frame: the binary target, the encoder's input (masked sensors in red) and the predicted values."""
     sensors = model.tactile_index.tolist()  # the variant's sensors of the 40
     target = rec.batch["tactile"][:, sensors].numpy()  # [N, L_c]
@@ -162,7 +165,7 @@ def tactile_figure(model: VTAOModel, rec: Reconstruction, path: str | os.PathLik
         ax.set_title(frame_title(rec.batch, i), fontsize=9)
     axes[-1].set_xlabel("sensor (R: right hand, L: left hand; numbering of hand_model.TACTILE_SENSORS)")
     fig.colorbar(image, ax=list(axes), fraction=0.02, pad=0.01, label="contact")
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 def _joint_slots(model: VTAOModel) -> dict[int, tuple[int, int]]:
@@ -178,7 +181,9 @@ def joint_label(joint: int) -> str:
     return f"{HANDS[joint // JOINTS_PER_HAND]} {JOINT_NAMES[joint % JOINTS_PER_HAND]}"
 
 
-def action_figure(model: VTAOModel, rec: Reconstruction, path: str | os.PathLike, joints: int = 4) -> Path:
+def action_figure(
+    model: VTAOModel, rec: Reconstruction, path: str | os.PathLike, provenance: Mapping, joints: int = 4
+) -> Path:
     """Current and future joint angles: targets against predictions, for the ``joints`` joints of the
     variant that move most in the training data (rows) and each frame (columns)."""
     slots = _joint_slots(model)
@@ -205,7 +210,7 @@ def action_figure(model: VTAOModel, rec: Reconstruction, path: str | os.PathLike
         row[0].set_ylabel("joint angle, rad", fontsize=8)
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 # ----- object state over the validation split ----------------------------------------------------------
@@ -257,7 +262,7 @@ def object_error_table(errors: pd.DataFrame) -> pd.DataFrame:
     return table.reindex(OBJECT_PREDICTORS)
 
 
-def object_figure(errors: pd.DataFrame, path: str | os.PathLike) -> Path:
+def object_figure(errors: pd.DataFrame, path: str | os.PathLike, provenance: Mapping) -> Path:
     """Box plots of the position, rotation and size errors of each predictor on the validation frames."""
     fig = new_figure(OBJECT_PX)
     axes = fig.subplots(1, 3)
@@ -276,4 +281,4 @@ def object_figure(errors: pd.DataFrame, path: str | os.PathLike) -> Path:
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)

@@ -21,6 +21,7 @@ import numpy as np
 
 from vtao_lib.config import load_config
 from vtao_lib.figures.rl import rollout_strip
+from vtao_lib.provenance import provenance, require_commit
 from vtao_lib.rl.replay import REPLAY_SEED, episode_line, replay
 from vtao_lib.rl.rollout import rollout_frames
 from vtao_lib.rl.stage_checkpoint import read_state
@@ -41,6 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--strip", type=Path, default=None, help="PNG of the first episode's frames")
     args = parser.parse_args(argv)
+    if args.strip is not None:
+        require_commit("vtao_lib.figures.replay")
     if args.episodes < 1:
         parser.error(f"--episodes: expected a positive number, got {args.episodes}")
     directory = args.policy.parent.parent if args.policy.parent.name == "checkpoints" else args.policy.parent
@@ -60,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{variant}, stage {stage}: {len(summaries)} episodes, {honest:.0%} honest, {raw:.0%} raw")
     if args.strip is not None:
         frames = rollout_frames(policy, cfg, stage, STRIP_FRAMES, REPLAY_SEED)
-        print(f"frames: {rollout_strip(frames, args.strip)}")
+        print(f"frames: {rollout_strip(frames, args.strip, provenance(cfg, 'vtao_lib.figures.replay'))}")
     return 0
 
 

@@ -1,14 +1,12 @@
 """The report's figures: Fig. 4's training curves and evaluation bars, Fig. 5's ablation panels, the honest
 success per bottle and montages of the pre-training reconstructions.
 
-Statistics come from ``vtao_lib.eval.stats``. Every figure is a deterministic PNG with two text chunks,
-"Title" and "Description" = the caller's provenance dict as JSON (sorted keys, ASCII) and no "Software"
-chunk; :func:`png_provenance` reads it back.
+Statistics come from ``vtao_lib.eval.stats``. Every figure is a deterministic PNG with a "Title" and the
+caller's provenance (``vtao_lib.figures.save_png``).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -20,11 +18,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 from PIL import Image
 
-from vtao_lib.atomic import write_atomic
 from vtao_lib.eval.stats import METRICS, NORMAL_PHYSICS, SPLITS, round_half_up, seed_curve
 from vtao_lib.eval.tables import NOT_RUN, TABLE2_NAMES, data_sources
 from vtao_lib.experiments import TABLE1_METHODS
-from vtao_lib.figures import DPI, new_figure
+from vtao_lib.figures import new_figure, save_png
 
 ABLATION_PANELS = (
     ("Bimanual pre-training", ("v1", "v2", "v3", "v4", "VTAO")),
@@ -45,19 +42,6 @@ HEATMAP_COLUMN_PX, HEATMAP_ROW_PX = 62, 34
 MONTAGE_TILE_PX = (600, 480)
 
 TAB10 = matplotlib.colormaps["tab10"].colors
-
-
-def save_figure(fig: Figure, path: str | os.PathLike, title: str, provenance: Mapping) -> Path:
-    """Write ``fig`` as a PNG atomically with the text chunks Title and Description (the provenance as
-    sorted ASCII JSON) and no Software chunk, so equal figures and provenance give equal bytes."""
-    metadata = {"Software": None, "Title": title, "Description": json.dumps(provenance, sort_keys=True)}
-    return write_atomic(Path(path), lambda f: fig.savefig(f, format="png", dpi=DPI, metadata=metadata))
-
-
-def png_provenance(path: str | os.PathLike) -> dict:
-    """The provenance dict a :func:`save_figure` PNG carries."""
-    with Image.open(path) as image:
-        return json.loads(image.text["Description"])
 
 
 def _plot_runs(ax, runs: Mapping[int, Sequence], label: str, color) -> set[int]:
@@ -106,7 +90,7 @@ def training_curves(
     ax.set_ylabel("training success, last 10 episodes (%)")
     ax.set_title("Training process (Fig. 4 left)")
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    return save_figure(fig, path, "training success per iteration (Fig. 4 left)", provenance)
+    return save_png(fig, path, provenance, "training success per iteration (Fig. 4 left)")
 
 
 def ablation_panels(
@@ -139,7 +123,7 @@ def ablation_panels(
             ax.text(0.5, 0.5, NOT_RUN, transform=ax.transAxes, ha="center", color="grey", fontsize=14)
     axes[0].set_ylabel("training success, last 10 episodes (%)")
     fig.tight_layout()
-    return save_figure(fig, path, "training success of the ablations (Fig. 5)", provenance)
+    return save_png(fig, path, provenance, "training success of the ablations (Fig. 5)")
 
 
 def evaluation_bars(
@@ -175,7 +159,7 @@ def evaluation_bars(
     ax.set_title("Evaluation results (Fig. 4 right): mean over seeds, 95 % bootstrap interval")
     ax.legend(fontsize=8, ncols=2, loc="upper left")
     ax.grid(alpha=0.3, axis="y")
-    return save_figure(fig, path, "evaluation success per method (Fig. 4 right)", provenance)
+    return save_png(fig, path, provenance, "evaluation success per method (Fig. 4 right)")
 
 
 def _axes_px(fig: Figure, box: tuple[float, float, float, float]):
@@ -219,7 +203,7 @@ def bottle_heatmap(
     ax.set_yticks(range(len(methods)), methods)
     ax.set_title("Honest success (%) per bottle, mean over seeds (grey: not evaluated)", fontsize=10)
     fig.colorbar(image, cax=_axes_px(fig, (cells_px[0] + 125, 70, 15, cells_px[1])))
-    return save_figure(fig, path, "honest success per method and bottle", provenance)
+    return save_png(fig, path, provenance, "honest success per method and bottle")
 
 
 def reconstruction_montage(
@@ -244,4 +228,4 @@ def reconstruction_montage(
         fig.text(
             (col + 0.5) / columns, 1 - (row + 10 / height) / rows, label, ha="center", va="top", fontsize=11
         )
-    return save_figure(fig, path, "pre-training figures: " + ", ".join(figure_paths), provenance)
+    return save_png(fig, path, provenance, "pre-training figures: " + ", ".join(figure_paths))

@@ -7,7 +7,7 @@ The curves read the rows of ``vtao_lib.rl.curriculum.progress`` (both stages, st
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +51,7 @@ def _decorate(ax, boundary: int | None, ylabel: str) -> None:
     ax.legend(fontsize=7, loc="best")
 
 
-def success_curves(rows: pd.DataFrame, window: int, path: str | os.PathLike) -> Path:
+def success_curves(rows: pd.DataFrame, window: int, path: str | os.PathLike, provenance: Mapping) -> Path:
     """Training success and honest success per iteration (moving average of the last ``window`` episodes)."""
     fig = new_figure(CURVES_PX)
     ax = fig.subplots()
@@ -64,10 +64,10 @@ def success_curves(rows: pd.DataFrame, window: int, path: str | os.PathLike) -> 
     ax.set_xlabel("PPO iteration (stage 1, then stage 2)")
     _decorate(ax, boundary, "success rate")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
-def reward_curves(rows: pd.DataFrame, path: str | os.PathLike) -> Path:
+def reward_curves(rows: pd.DataFrame, path: str | os.PathLike, provenance: Mapping) -> Path:
     """The mean per-step reward and each of its terms per iteration (stage 2 has other left-hand terms)."""
     fig = new_figure(CURVES_PX)
     ax = fig.subplots()
@@ -79,10 +79,12 @@ def reward_curves(rows: pd.DataFrame, path: str | os.PathLike) -> Path:
     ax.set_xlabel("PPO iteration (stage 1, then stage 2)")
     _decorate(ax, boundary, "mean per env step")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
-def honesty_curves(rows: pd.DataFrame, honesty: HonestyConfig, path: str | os.PathLike) -> Path:
+def honesty_curves(
+    rows: pd.DataFrame, honesty: HonestyConfig, path: str | os.PathLike, provenance: Mapping
+) -> Path:
     """Cap angle, explained fraction, penetration and contact force (window means) against their limits."""
     fig = new_figure(HONESTY_PX)
     axes = fig.subplots(2, 2, sharex=True).ravel()
@@ -100,10 +102,10 @@ def honesty_curves(rows: pd.DataFrame, honesty: HonestyConfig, path: str | os.Pa
     for ax in axes[2:]:
         ax.set_xlabel("PPO iteration (stage 1, then stage 2)")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
-def rollout_strip(frames: Sequence[dict], path: str | os.PathLike) -> Path:
+def rollout_strip(frames: Sequence[dict], path: str | os.PathLike, provenance: Mapping) -> Path:
     """Ego frames of a rollout, each over its tactile readout (rows: right hand, left hand; lit = 1)."""
     n, height = len(frames), FRAME_PX + TACTILE_PX + CAPTION_PX
     fig = new_figure((FRAME_PX * n, height))
@@ -119,4 +121,4 @@ def rollout_strip(frames: Sequence[dict], path: str | os.PathLike) -> Path:
         outcome = "honest success" if frame["honest_success"] else "success" if frame["success"] else ""
         caption = f"step {frame['step']}: cap {frame['cap_angle']:.2f} rad\n{outcome}"
         fig.text((k + 0.5) / n, 0.02, caption, ha="center", va="bottom", fontsize=7)
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)

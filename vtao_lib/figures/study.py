@@ -4,7 +4,7 @@ policy: ``figures.rl.rollout_strip``)."""
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,11 @@ CURVES_PX = (1200, 900)
 
 
 def plot_training_curves(
-    curve: pd.DataFrame, evals: Sequence[dict], honesty: HonestyConfig, path: str | os.PathLike
+    curve: pd.DataFrame,
+    evals: Sequence[dict],
+    honesty: HonestyConfig,
+    path: str | os.PathLike,
+    provenance: Mapping,
 ) -> Path:
     """Four panels over environment steps, stages side by side: success (raw and honest, training moving
     average and deterministic evaluations), cap angle, explained fraction, penetration and contact force
@@ -58,4 +62,4 @@ def plot_training_curves(
     for ax in axes[2:]:
         ax.set_xlabel("environment steps (stage 1, then stage 2)")
     fig.tight_layout()
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)

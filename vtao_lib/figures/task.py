@@ -10,7 +10,7 @@ deterministic); the env is reset with the profile's master seed.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -86,7 +86,11 @@ def _side_polygons(bottle: Bottle) -> tuple[np.ndarray, np.ndarray]:
 
 
 def bottle_gallery(
-    bottles: Sequence[Bottle], path: str | os.PathLike, seen: Sequence[int] = SEEN_IDS, columns: int = 5
+    bottles: Sequence[Bottle],
+    path: str | os.PathLike,
+    provenance: Mapping,
+    seen: Sequence[int] = SEEN_IDS,
+    columns: int = 5,
 ) -> Path:
     """Side views of the bottles (shaded body and cap meshes, one scale), name, seen/unseen, size in mm."""
     rows = -(-len(bottles) // columns)
@@ -121,7 +125,7 @@ def bottle_gallery(
         "Procedural bottles, side view (size: width x height x depth; cap: diameter x height)", fontsize=10
     )
     fig.subplots_adjust(left=0.06, right=0.99, bottom=0.02, top=0.88, wspace=0.05, hspace=0.45)
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 # ----- ego views --------------------------------------------------------------------------------------
@@ -141,7 +145,9 @@ def _tactile_rows(ax, tactile: np.ndarray, threshold: float) -> None:
     ax.set_title(f"tactile: {on} of {2 * n} read 1 (red; force > {threshold:g} N)", fontsize=8)
 
 
-def ego_views(cfg: Config, sizes: Sequence[int], path: str | os.PathLike, bottle: int | None = None) -> Path:
+def ego_views(
+    cfg: Config, sizes: Sequence[int], path: str | os.PathLike, provenance: Mapping, bottle: int | None = None
+) -> Path:
     """The ego-centric camera after reset at each size, side by side, each over its 40 tactile readouts."""
     sizes = [int(s) for s in sizes]
     env = _make_env(cfg, sizes[0])
@@ -161,7 +167,7 @@ def ego_views(cfg: Config, sizes: Sequence[int], path: str | os.PathLike, bottle
         _tactile_rows(fig.add_subplot(grid[1, k]), obs["tactile"], cfg.env.tactile_threshold)
     fig.suptitle(_caption(cfg, bottle), fontsize=9)
     fig.subplots_adjust(left=0.11 / len(sizes), right=1 - 0.02 / len(sizes), top=0.91, bottom=0.17)
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 # ----- scene ------------------------------------------------------------------------------------------
@@ -185,7 +191,9 @@ def _add_marker(client: int, position, rgba, radius: float = 0.012) -> None:
     p.createMultiBody(0, -1, shape, basePosition=list(position), physicsClientId=client)
 
 
-def scene_figure(cfg: Config, path: str | os.PathLike, bottle: int | None = None) -> Path:
+def scene_figure(
+    cfg: Config, path: str | os.PathLike, provenance: Mapping, bottle: int | None = None
+) -> Path:
     """A 224 px ego view beside a wider third-person view in which a red sphere marks the ego camera."""
     env = _make_env(cfg, SCENE_EGO_SIZE, obs_keys=("rgb",))
     try:
@@ -212,7 +220,7 @@ def scene_figure(cfg: Config, path: str | os.PathLike, bottle: int | None = None
         ax.set_yticks([])
     fig.suptitle(_caption(cfg, bottle), fontsize=9)
     fig.subplots_adjust(left=0.01, right=0.99, top=0.87, bottom=0.02)
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)
 
 
 # ----- scripted motion --------------------------------------------------------------------------------
@@ -267,7 +275,7 @@ def gait_table(cfg: Config, steps: int, bottles: Sequence[int]) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("bottle")
 
 
-def reward_plot(df: pd.DataFrame, path: str | os.PathLike) -> Path:
+def reward_plot(df: pd.DataFrame, path: str | os.PathLike, provenance: Mapping) -> Path:
     """Reward terms and total; cap angle and its explained part; penetration and contact force per step."""
     terms = [c for c in df.columns if c not in ("step", "time_s", "reward", "tactile_on", *MEASURED_COLUMNS)]
     t = df["time_s"].to_numpy()
@@ -302,4 +310,4 @@ def reward_plot(df: pd.DataFrame, path: str | os.PathLike) -> Path:
         ax.grid(alpha=0.3)
     fig.suptitle(df.attrs.get("caption", "scripted motion"), fontsize=9)
     fig.subplots_adjust(left=0.09, right=0.91, top=0.94, bottom=0.07, hspace=0.25)
-    return save_png(fig, path)
+    return save_png(fig, path, provenance)

@@ -49,7 +49,7 @@ from vtao_lib.cli import method_parser
 from vtao_lib.config import Config, load_config, to_dict
 from vtao_lib.experiments import get_variant
 from vtao_lib.models.encoder import FrozenEncoder, resolve_device
-from vtao_lib.provenance import provenance
+from vtao_lib.provenance import provenance, require_commit
 from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
 from vtao_lib.rl.learners import load_learner, make_learner, make_normaliser, make_vec_env
@@ -329,6 +329,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--encoder", type=Path, default=None, help="encoder.pt of a pre-trained method")
     parser.add_argument("--init", type=Path, default=None, help="the zip to start from (stage 1's final)")
     args = parser.parse_args(argv)
+    require_commit("vtao_lib.rl.curriculum")
     train_stage(
         load_config(args.config), args.variant, args.seed, args.stage, args.out, args.encoder, args.init
     )
