@@ -97,10 +97,7 @@ def judged(episodes: list[dict], per_episode: bool) -> dict:
             Counter(name for e in successes for name in e["gate_failures"]).most_common()
         ),
         "quantities": {
-            q: {
-                "median": float(np.median([e[q] for e in episodes])),
-                "max": float(max(e[q] for e in episodes)),
-            }
+            q: {stat: float(f([e[q] for e in episodes])) for stat, f in SPREAD.items()}
             for q in GATE_QUANTITIES
         },
     }
@@ -130,7 +127,9 @@ def main(argv: list[str] | None = None) -> int:
                 results[name] = {**policy_identity(policy, condition), **judged(episodes, args.per_episode)}
             print(f"{name}: {results[name]['honest_success']:.0%} gate v2, "
                   f"{results[name]['honest_success_v1']:.0%} gate v1", file=sys.stderr)  # fmt: skip
-    emit_json({"benchmark": "judge_gate", "sets": results, **verdict({}, started)}, args.out)
+    profiles = sorted({str(ROOT / SCRIPTED[name][0]) for name in args.sets if name in SCRIPTED})
+    result = {"benchmark": "judge_gate", "config": profiles, "sets": results}  # policies: their state.json's
+    emit_json({**result, **verdict({}, started)}, args.out)
     return 0
 
 

@@ -62,8 +62,14 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     with stdout_for_json_only():
         shares = {str(ratio): stick_shares(ratio) for ratio in RATIOS}
-    emit_json({"benchmark": "stick_ratio", "bottles": list(BOTTLES), "stick_fraction": shares,
-               **verdict({}, started)}, args.out)  # fmt: skip
+    profiles = [str(ROOT / profile) for profile in SCRIPTED.values()]  # the policies: their state.json's
+    result = {
+        "benchmark": "stick_ratio",
+        "config": profiles,
+        "bottles": list(BOTTLES),
+        "stick_fraction": shares,
+    }
+    emit_json({**result, **verdict({}, started)}, args.out)
     return 0
 
 

@@ -198,7 +198,8 @@ LIMITS = dict(success_angle=4.0, min_explained_fraction=0.8, max_penetration=0.0
 GATE = dataclasses.replace(
     load_config(ROOT / "config" / "default.yaml").env.honesty,
     success_angle=4.0, min_explained_fraction=0.8, max_penetration=0.005, max_contact_force=20.0,
-    max_peak_joint_speed=10.0, min_stick_fraction=0.5, max_cap_contact_force=40.0, max_body_contact_force=30.0,
+    max_peak_joint_speed=10.0, min_stick_fraction=0.5, max_cap_contact_force=40.0,
+    max_body_contact_force=30.0,
     max_hinge_speed=25.0, max_hand_hand_force=10.0, max_bottle_tilt=0.3, max_bottle_shift=0.03,
 )  # fmt: skip
 

@@ -2,7 +2,8 @@
 
 Training success is the paper's: the moving average over the last ``window`` finished episodes across
 all parallel envs (Experiments A); honest success (the env's ``honest_success``: gate v2, judged at every
-substep, ``sim/honesty.py``) and the episode figures use the same window. Reward terms are means over the iteration's env steps, ``steps_per_s`` is the rollout's env steps
+substep, ``sim/honesty.py``) and the episode figures use the same window. Reward terms are means over
+the iteration's env steps, ``steps_per_s`` is the rollout's env steps
 per wall second (collection with the encoder, not the PPO update).
 
 Columns: stage, iteration, timesteps, episodes, success, honest_success, cap_angle, explained_fraction,
