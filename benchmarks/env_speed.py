@@ -21,7 +21,9 @@ repeats beside it.
 * ``raw_actuated`` (diagnostic, no target): the raw loop with the env's own actions replayed through
   ``env.scene.apply_action`` and the env's resets, i.e. the same physics trajectory as the env run;
   ``overhead_vs_actuated`` is then only the env's measurements (per-substep contacts and honesty),
-  observations and rewards.
+  observations and rewards; ``overhead_vs_actuated_cpu`` is the same ratio of this process's CPU seconds
+  (what the target judges: on a shared machine a wall-clock ratio of two runs one after the other moves
+  with the load, 24-53 % in one run here, while the CPU seconds of a single-threaded loop do not).
 * CPU seconds of this process are recorded beside wall seconds: on a shared machine
   ``env_steps_per_cpu_s`` shows the speed the env would have on a free core.
 * ``workers``: stable-baselines3 ``SubprocVecEnv`` with 2 workers against ``DummyVecEnv`` with 1 (no rgb),
@@ -114,11 +116,12 @@ def time_env(env, actions: np.ndarray, seed: int) -> tuple[float, float]:
     return time.perf_counter() - start, time.process_time() - cpu
 
 
-def time_raw_actuated(env, actions: np.ndarray, image_size: int | None, seed: int) -> float:
-    """Seconds for the env's physics trajectory without its measurements: actions, substeps, render."""
+def time_raw_actuated(env, actions: np.ndarray, image_size: int | None, seed: int) -> tuple[float, float]:
+    """Wall and CPU seconds for the env's physics trajectory without its measurements: actions, substeps,
+    render."""
     env.reset(seed=seed)
     scene, substeps = env.scene, env.scene.substeps
-    start, t = time.perf_counter(), 0
+    start, cpu, t = time.perf_counter(), time.process_time(), 0
     for action in actions:
         scene.apply_action(np.asarray(action, dtype=np.float64))
         scene.step_physics(substeps)
@@ -128,7 +131,7 @@ def time_raw_actuated(env, actions: np.ndarray, image_size: int | None, seed: in
         if t >= env.episode_length:  # the env's truncation (stage 1 ends no other way on finite physics)
             env.reset()
             t = 0
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def time_raw(env, steps: int, image_size: int | None, seed: int) -> float:
@@ -152,15 +155,17 @@ def single_process(config_path: str, backend: str, steps: int) -> dict:
         env = make_env(config_path, backend, keys, size)
         for bottle in env.bottle_ids:  # each bottle's one-time costs (model, pre-grasp) before the clock
             env.reset(seed=SEED, options={"bottle": bottle})
-        m: dict[str, list[float]] = {k: [] for k in ("env", "cpu", "raw", "act", "overhead", "over_act")}
+        keys = ("env", "cpu", "raw", "act", "overhead", "over_act", "over_act_cpu")
+        m: dict[str, list[float]] = {k: [] for k in keys}
         for r in range(REPEATS):
             actions = random_actions(steps, SEED + r)
             t_env, t_cpu = time_env(env, actions, SEED + r)
             t_raw = time_raw(env, steps, size, SEED + r)
-            t_act = time_raw_actuated(env, actions, size, SEED + r)
+            t_act, t_act_cpu = time_raw_actuated(env, actions, size, SEED + r)
             for key, value in (
                 ("env", steps / t_env), ("cpu", steps / t_cpu), ("raw", steps / t_raw),
                 ("act", steps / t_act), ("overhead", t_env / t_raw - 1.0), ("over_act", t_env / t_act - 1.0),
+                ("over_act_cpu", t_cpu / t_act_cpu - 1.0),
             ):  # fmt: skip
                 m[key].append(value)
         env.close()
@@ -173,6 +178,7 @@ def single_process(config_path: str, backend: str, steps: int) -> dict:
             "overhead": _summary(m["overhead"]),
             "raw_actuated_steps_per_s": _summary(m["act"]),
             "overhead_vs_actuated": _summary(m["over_act"]),
+            "overhead_vs_actuated_cpu": _summary(m["over_act_cpu"]),
         }
     return out
 
@@ -274,7 +280,7 @@ def backend_targets(backend: str, result: dict, pybullet: dict | None) -> dict:
     }
     if backend == "mujoco":
         checks["overhead_vs_actuated_no_rgb"] = check_target(
-            targets, "overhead_vs_actuated_no_rgb", single["no_rgb"]["overhead_vs_actuated"]["median"]
+            targets, "overhead_vs_actuated_no_rgb", single["no_rgb"]["overhead_vs_actuated_cpu"]["median"]
         )
         for name, ratio in result.get("speedup_over_baseline", {}).items():
             if f"speedup_{name}" in targets:

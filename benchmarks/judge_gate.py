@@ -11,6 +11,8 @@ Sets (``SCRIPTED``, ``POLICIES``), each a list of episodes with their summaries'
 * each committed policy of the study under four conditions: the seen bottles at the study's seeds (its own
   evaluation), fresh seeds (``FRESH_SEED``), the unseen bottles, and the physics at 2x substeps.
 
+``--table JSON`` writes the markdown table of a result (``JSON`` with ``.md``) and runs nothing.
+
 Per set: gate v1, gate v2 and raw success rates, how often each check of gate v2 fails, and the smallest,
 median and largest value of each gate quantity; with ``--per-episode`` the episodes too; ``--sets`` picks
 some.
@@ -19,6 +21,7 @@ some.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from collections import Counter
@@ -27,7 +30,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
-from bench_common import emit_json, stdout_for_json_only, verdict
+from bench_common import emit_json, stdout_for_json_only, verdict, write_text
 from gait_protocol import gait_episodes
 from replay import load_policy, recorded_stage
 
@@ -106,6 +109,38 @@ def judged(episodes: list[dict], per_episode: bool) -> dict:
     return out
 
 
+TABLE_PEAKS = (  # (quantity, column, format) of the table's peaks: the largest over a set's episodes
+    ("peak_cap_contact_force", "cap contact (N)", "{:.0f}"),
+    ("peak_body_contact_force", "body contact (N)", "{:.0f}"),
+    ("peak_hinge_speed", "cap speed (rad/s)", "{:.1f}"),
+    ("peak_hand_joint_speed", "joint speed (rad/s)", "{:.1f}"),
+    ("max_hand_contact_force", "hand-hand (N)", "{:.0f}"),
+    ("max_bottle_tilt", "tilt (rad)", "{:.2f}"),
+    ("max_bottle_shift", "shift (mm)", "{:.0f}"),
+)
+
+
+def markdown(result: dict) -> str:
+    """One row per set: episodes, raw / gate v1 / gate v2 success, the smallest stick share, the peaks, and
+    the checks that failed its successes."""
+    head = ["set", "episodes", "raw", "gate v1", "gate v2", "stick (min)", *(c for _, c, _ in TABLE_PEAKS)]
+    lines = ["| " + " | ".join([*head, "failed checks of successes"]) + " |", "|---" * (len(head) + 1) + "|"]
+    for name, s in result["sets"].items():
+        q = s["quantities"]
+        peaks = [
+            fmt.format(1000 * q[k]["max"] if k == "max_bottle_shift" else q[k]["max"])
+            for k, _, fmt in TABLE_PEAKS
+        ]
+        failed = ", ".join(f"{k} {n}" for k, n in s["failed_checks_of_successes"].items()) or "-"
+        cells = [
+            name,
+            str(s["episodes"]),
+            *(f"{s[k]:.0%}" for k in ("success", "honest_success_v1", "honest_success")),
+        ]
+        lines.append("| " + " | ".join([*cells, f"{q['stick_fraction']['min']:.2f}", *peaks, failed]) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     names = [*SCRIPTED, *(f"{p}:{c}" for p in POLICIES for c in CONDITIONS)]
@@ -114,7 +149,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--per-episode", action="store_true", help="also each episode's quantities")
     parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--table", type=Path, default=None, help="a result's JSON: write its markdown table")
     args = parser.parse_args(argv)
+    if args.table is not None:
+        write_text(args.table.with_suffix(".md"), markdown(json.loads(args.table.read_text())))
+        return 0
     started, results = time.perf_counter(), {}
     with stdout_for_json_only():
         for name in args.sets:
