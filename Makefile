@@ -6,7 +6,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 CORES ?= 2
 CONFIG ?= config/default.yaml
-PROFILE ?= $(notdir $(basename $(CONFIG)))  # the profile name: results/$(PROFILE)/
+# The profile name, results/$(PROFILE)/ (a comment after a value would keep the spaces before it).
+PROFILE ?= $(notdir $(basename $(CONFIG)))
 
 .PHONY: reproduce test test-quick lint format bench times learnability study study-summary smoke dry-run clean-venv
 

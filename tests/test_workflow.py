@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -81,6 +82,17 @@ def test_bad_config_fails_with_the_key_name(tmp_path):
     run = _snakemake("-n", "--cores", "1", "--config", "variants=[VTAO,v9]", cwd=tmp_path)
     assert run.returncode != 0
     assert "'variants'" in run.stdout + run.stderr and "'v9'" in run.stdout + run.stderr
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
+@pytest.mark.parametrize(("config", "folder"), [(None, "default"), ("config/smoke.yaml", "smoke")])
+def test_make_times_writes_into_the_profile_folder(config, folder):
+    extra = [] if config is None else [f"CONFIG={config}"]
+    run = subprocess.run(["make", "-n", "times", "STAMP=", *extra], cwd=ROOT, capture_output=True, text=True)
+    assert run.stdout.splitlines() == [
+        f".venv/bin/python benchmarks/workflow_summary.py --profile {folder} "
+        f"--out results/{folder}/workflow_times.json"
+    ]
 
 
 @pytest.mark.slow

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib import colormaps
+from matplotlib.ticker import MaxNLocator
 
 from vtao_lib.config import HonestyConfig
 from vtao_lib.figures import new_figure, save_png
@@ -21,6 +22,7 @@ from vtao_lib.rl.iteration_log import TERM_PREFIX
 CURVES_PX, HONESTY_PX = (1000, 450), (1100, 750)
 FRAME_PX, TACTILE_PX, CAPTION_PX = 170, 40, 34
 SENSORS_PER_HAND = 20
+FEW_POINTS = 30  # a run with at most this many iterations draws a marker at each
 
 
 def curriculum_axis(rows: pd.DataFrame) -> tuple[np.ndarray, int | None]:
@@ -36,14 +38,25 @@ def _colors(n: int) -> list:
 
 
 def _plot_stages(ax, rows: pd.DataFrame, x: np.ndarray, values, label: str, *fmt, **style) -> None:
-    """One line per stage (none across the boundary), labelled once."""
+    """One line per stage (none across the boundary), labelled once; a curve with no value (no episode
+    finished in the run's iterations, as in a smoke run) says so in its label and on the axes."""
     values = np.asarray(values, dtype=float)
+    if not np.isfinite(values).any():
+        label = f"{label}: no value (no episode finished)"
+        if not ax.texts:
+            note = "no episode finished in these iterations"
+            ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center", bbox={"fc": "white", "ec": "none"})
     for k, stage in enumerate(sorted(rows.stage.unique())):
         at = (rows.stage == stage).to_numpy()
         ax.plot(x[at], values[at], *fmt, label=label if k == 0 else None, **style)
 
 
-def _decorate(ax, boundary: int | None, ylabel: str) -> None:
+def _decorate(ax, x: np.ndarray, boundary: int | None, ylabel: str) -> None:
+    """The stage boundary, labels, and x limits half an iteration beyond the first and the last (whole
+    iterations as ticks)."""
+    if len(x):
+        ax.set_xlim(x.min() - 0.5, x.max() + 0.5)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if boundary is not None:
         ax.axvline(boundary + 0.5, color="k", ls="--", lw=0.8, label="stage 1 | stage 2")
     ax.set_ylabel(ylabel)
@@ -62,7 +75,7 @@ def success_curves(rows: pd.DataFrame, window: int, path: str | os.PathLike) -> 
     )
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("PPO iteration (stage 1, then stage 2)")
-    _decorate(ax, boundary, "success rate")
+    _decorate(ax, x, boundary, "success rate")
     fig.tight_layout()
     return save_png(fig, path)
 
@@ -72,12 +85,14 @@ def reward_curves(rows: pd.DataFrame, path: str | os.PathLike) -> Path:
     fig = new_figure(CURVES_PX)
     ax = fig.subplots()
     x, boundary = curriculum_axis(rows)
-    _plot_stages(ax, rows, x, rows.reward, "reward (sum of the terms)", color="k", lw=2.0)
+    points = {"marker": "o", "ms": 3} if len(rows) <= FEW_POINTS else {}
+    _plot_stages(ax, rows, x, rows.reward, "reward (sum of the terms)", color="k", lw=2.0, **points)
     terms = [c for c in rows.columns if c.startswith(TERM_PREFIX)]
     for column, color in zip(terms, _colors(len(terms)), strict=True):
-        _plot_stages(ax, rows, x, rows[column], column.removeprefix(TERM_PREFIX), color=color, lw=1.0)
+        label = column.removeprefix(TERM_PREFIX)
+        _plot_stages(ax, rows, x, rows[column], label, color=color, lw=1.0, **points)
     ax.set_xlabel("PPO iteration (stage 1, then stage 2)")
-    _decorate(ax, boundary, "mean per env step")
+    _decorate(ax, x, boundary, "mean per env step")
     fig.tight_layout()
     return save_png(fig, path)
 
@@ -96,7 +111,7 @@ def honesty_curves(rows: pd.DataFrame, honesty: HonestyConfig, path: str | os.Pa
     for ax, (column, scale, limit, label, unit, kind) in zip(axes, panels, strict=True):
         _plot_stages(ax, rows, x, scale * rows[column], label, "o-", ms=3, color="tab:purple")
         ax.axhline(limit, color="tab:red", lw=0.9, ls=":", label=f"honesty {kind}: {limit:g} {unit}")
-        _decorate(ax, boundary, unit)
+        _decorate(ax, x, boundary, unit)
     for ax in axes[2:]:
         ax.set_xlabel("PPO iteration (stage 1, then stage 2)")
     fig.tight_layout()
