@@ -5,7 +5,9 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "vtao_lib"
 LAYER = {
-    **dict.fromkeys(("atomic", "cli", "config", "experiments", "provenance", "run_identity", "assets"), 0),
+    **dict.fromkeys(
+        ("atomic", "cli", "config", "experiments", "provenance", "run_identity", "assets", "jobs"), 0
+    ),
     **dict.fromkeys(("sim", "data", "models"), 1),
     **dict.fromkeys(("pretrain", "rl", "study"), 2),
     "eval": 3,

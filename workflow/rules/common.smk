@@ -2,13 +2,16 @@
 # runs the configured methods need. BASE (the repository's root) is set by the top-level Snakefile.
 import hashlib
 import json
+import os
 import re
+import shlex
 import sys
 from pathlib import Path
 
 import yaml
 
 from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, merge_profiles, read_profile, to_dict
+from vtao_lib.data.verify import WORKFLOW_COMMAND
 from vtao_lib.experiments import TABLE1_METHODS, TABLE2_METHODS, get_variant, pretrain_source
 
 PYTHON = sys.executable
@@ -90,17 +93,34 @@ def write_resolved_config():
     tmp.replace(path)
 
 
+def workflow_command():
+    """The command line that started this run, for the messages of its jobs ("the command that rebuilds
+    it"): ``python -m snakemake`` when it was started so."""
+    head = [PYTHON, "-m", "snakemake"] if Path(sys.argv[0]).name == "__main__.py" else sys.argv[:1]
+    return shlex.join(head + sys.argv[1:])
+
+
 onstart:
     write_resolved_config()
+    os.environ[WORKFLOW_COMMAND] = workflow_command()
 
 
 def with_summary(command):
-    """The shell command, then its job's one-line summary on the console once it succeeds: the last line
-    of its log, after the log's name (rule, profile and wildcards)."""
+    """The shell command, then one line from its log on the console (``vtao_lib.jobs.console``): once it
+    succeeds the log's last line, after the log's name (rule, profile and wildcards); when it fails the
+    error the log ends with, and the job fails with the command's exit status."""
+    console = "{params.python} -m vtao_lib.jobs.console"
     return (
-        command + " && printf '%s\\n' \"[$(basename {log:q} .log)] "
-        "$(tail -c 600 {log:q} | tr '\\r' '\\n' | grep . | tail -n 1)\""
+        f"if {command}; then {console} ok {{log:q}};"
+        f" else rc=$?; {console} failed {{log:q}} $rc; exit $rc; fi"
     )
+
+
+def verified(command, files="{input.dataset}", rule="dataset", shards=False):
+    """The shell command after the whole-file check of the dataset files it reads (``vtao_lib.data.verify``,
+    its line first in the log); ``command`` appends to ``{log}``. ``rule`` writes the files."""
+    check = f"{{params.python}} -m vtao_lib.data.verify {files} --rule {rule}" + (" --shards" * shards)
+    return f"{check} > {{log}} 2>&1 && {command}"
 
 
 def fingerprint(*sections):

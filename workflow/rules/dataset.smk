@@ -70,8 +70,13 @@ rule dataset:
         runtime=30,
     shell:
         with_summary(
-            "{params.python} -m vtao_lib.data.pipeline merge --config {params.config} --out {output}"
-            " {input.shards} > {log} 2>&1"
+            verified(
+                "{params.python} -m vtao_lib.data.pipeline merge --config {params.config} --out {output}"
+                " {input.shards} >> {log} 2>&1",
+                files="{input.shards}",
+                rule="process",
+                shards=True,
+            )
         )
 
 
@@ -87,6 +92,7 @@ rule dataset_report:
     params:
         figures_dir=lambda wc, output: str(Path(output.figures[0]).parent),
         papermill=PAPERMILL,
+        python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "dataset", "env", "bottles"),
         raw_root=lambda wc, input: str(Path(input.manifests[0]).parent),
@@ -100,7 +106,9 @@ rule dataset_report:
         runtime=30,
     shell:
         with_summary(
-            "{params.papermill} {input.nb} {output.nb} -p config_path {params.config}"
-            " -p dataset_path {input.dataset} -p raw_root {params.raw_root} -p figures_dir {params.figures_dir}"
-            " > {log} 2>&1"
+            verified(
+                "{params.papermill} {input.nb} {output.nb} -p config_path {params.config}"
+                " -p dataset_path {input.dataset} -p raw_root {params.raw_root}"
+                " -p figures_dir {params.figures_dir} >> {log} 2>&1"
+            )
         )

@@ -25,8 +25,10 @@ rule pretrain:
         runtime=240,
     shell:
         with_summary(
-            "{params.python} -m vtao_lib.pretrain --config {params.config} --variant {wildcards.variant}"
-            " --dataset {input.dataset} --out {params.out} > {log} 2>&1"
+            verified(
+                "{params.python} -m vtao_lib.pretrain --config {params.config} --variant {wildcards.variant}"
+                " --dataset {input.dataset} --out {params.out} >> {log} 2>&1"
+            )
         )
 
 
@@ -44,6 +46,7 @@ for _variant in PRETRAINED:
             figures=pretrain_figures(_variant),
         params:
             papermill=PAPERMILL,
+            python=PYTHON,
             config=RESOLVED,
             settings=fingerprint("seed", "pretrain", "dataset.processing"),
             variant=_variant,
@@ -59,7 +62,9 @@ for _variant in PRETRAINED:
             runtime=20,
         shell:
             with_summary(
-                "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
-                " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
-                " -p figures_dir {params.figures_dir} > {log} 2>&1"
+                verified(
+                    "{params.papermill} {input.nb} {output.nb} -p variant {params.variant}"
+                    " -p config_path {params.config} -p dataset_path {input.dataset} -p run_dir {params.run_dir}"
+                    " -p figures_dir {params.figures_dir} >> {log} 2>&1"
+                )
             )

@@ -75,6 +75,7 @@ rule rl_report:
     params:
         figures_dir=lambda wc, output: str(Path(output.curves).parent),
         papermill=PAPERMILL,
+        python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "env", "bottles", "rl"),
         run_dir=lambda wc: f"{RL_DIR}/{wc.method}/{wc.seed}",

@@ -14,6 +14,7 @@ rule task:
     params:
         figures_dir=lambda wc, output: str(Path(output.bottles).parent),
         papermill=PAPERMILL,
+        python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("env", "bottles", "task_figures"),
         image_size=CFG.env.image_size,
