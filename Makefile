@@ -8,8 +8,13 @@ CORES ?= 2
 CONFIG ?= config/default.yaml
 # The profile name, results/$(PROFILE)/ (a comment after a value would keep the spaces before it).
 PROFILE ?= $(notdir $(basename $(CONFIG)))
+# After a failed run of profile $(1): when the folder is locked, how to unlock it.
+lock_hint = { rc=$$?; if ls .snakemake/locks/*.lock >/dev/null 2>&1; then echo "the folder is locked (by \
+another run, or by one that was killed): make unlock CONFIG=$(1) unlocks it unless processes of that run \
+are still alive, which it names"; fi; exit $$rc; }
 
-.PHONY: reproduce test test-quick lint format bench times learnability study study-summary smoke dry-run clean-venv
+.PHONY: reproduce test test-quick lint format bench times learnability study study-summary smoke dry-run unlock \
+	clean-venv
 
 $(STAMP): environment.lock pyproject.toml
 	rm -rf $(VENV)
@@ -21,10 +26,14 @@ $(STAMP): environment.lock pyproject.toml
 	touch $(STAMP)
 
 reproduce: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG)
+	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG) || $(call lock_hint,$(CONFIG))
 
 smoke: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml
+	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml || $(call lock_hint,config/smoke.yaml)
+
+unlock: $(STAMP)   # snakemake --unlock, refused (naming them) while processes of a run in this folder live
+	$(BIN)/python -m vtao_lib.jobs.survivors
+	$(BIN)/snakemake --unlock --configfile $(CONFIG)
 
 dry-run: $(STAMP)
 	$(BIN)/snakemake --dry-run --configfile $(CONFIG)

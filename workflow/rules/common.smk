@@ -13,6 +13,7 @@ import yaml
 from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, merge_profiles, read_profile, to_dict
 from vtao_lib.data.verify import WORKFLOW_COMMAND
 from vtao_lib.experiments import TABLE1_METHODS, TABLE2_METHODS, get_variant, pretrain_source
+from vtao_lib.jobs.processes import watch_run
 
 PYTHON = sys.executable
 PAPERMILL = f"{PYTHON} -m papermill --kernel python3"
@@ -103,6 +104,7 @@ def workflow_command():
 onstart:
     write_resolved_config()
     os.environ[WORKFLOW_COMMAND] = workflow_command()
+    watch_run()  # the jobs stop with this process, whatever stops it (vtao_lib.jobs.processes)
 
 
 def with_summary(command):
