@@ -26,6 +26,11 @@ def _summary(success: bool, angle: float) -> dict:
         "max_penetration": 0.001,
         "max_contact_force": 10.0,
         "peak_cap_speed": 2.0,
+        "honest_success_v1": success,
+        "stick_fraction": 0.8 if success else 0.2,
+        "peak_cap_contact_force": 30.0,
+        "peak_hinge_speed": 12.0,
+        "peak_hand_joint_speed": 4.0 + angle,
     }
 
 
@@ -36,6 +41,9 @@ def test_window_means_by_hand():
     assert means["success"] == pytest.approx(0.5)
     assert means["cap_angle"] == pytest.approx(3.0)
     assert means["honest_success"] == 0.0
+    assert means["honest_success_v1"] == pytest.approx(0.5)
+    assert means["stick_fraction"] == pytest.approx(0.5)
+    assert means["peak_hand_joint_speed"] == pytest.approx(7.0)  # 4 + the mean angle
     assert math.isnan(window_means([])["success"])
     assert WINDOW == 10  # the paper's moving average over the last ten episodes
 
@@ -74,3 +82,11 @@ def test_tiny_budget_run_trains_both_stages_and_reports(tmp_path):
     rerun = json.loads(again.stdout)
     assert rerun["stage1"]["evals"] == result["stage1"]["evals"]
     assert rerun["stage2"]["curve_last"] == result["stage2"]["curve_last"]
+
+
+def test_a_resumed_curve_keeps_the_columns_it_was_started_with(tmp_path):
+    path = tmp_path / "curve.csv"
+    path.write_text("stage,iteration,success\n1,1,0.1\n")  # a run from before columns were added
+    append_csv_row(path, {"stage": 1, "iteration": 2, "success": 0.2, "stick_fraction": 0.7})
+    rows = list(csv.DictReader(path.open()))
+    assert [r["iteration"] for r in rows] == ["1", "2"] and list(rows[1]) == ["stage", "iteration", "success"]

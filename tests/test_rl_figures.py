@@ -7,6 +7,8 @@ import pytest
 
 from vtao_lib.figures import rl as rl_figures
 
+MADE_BY = {"commit": "0123abc", "config": "seed: 0\n", "created_by": "tests/test_rl_figures.py"}
+
 # One iteration a stage; no episode finished, so the per-episode columns are NaN.
 ROWS = pd.DataFrame(
     {
@@ -25,7 +27,7 @@ def figures(monkeypatch, tmp_path):
     """The figures the plotting functions save, drawn."""
     saved = []
 
-    def keep(fig, path):
+    def keep(fig, path, provenance):
         fig.canvas.draw()
         saved.append(fig)
         return path
@@ -35,8 +37,8 @@ def figures(monkeypatch, tmp_path):
 
 
 def test_the_short_run_keeps_its_iterations_in_view(figures, tmp_path):
-    rl_figures.success_curves(ROWS, 20, tmp_path / "curves.png")
-    rl_figures.reward_curves(ROWS, tmp_path / "rewards.png")
+    rl_figures.success_curves(ROWS, 20, tmp_path / "curves.png", MADE_BY)
+    rl_figures.reward_curves(ROWS, tmp_path / "rewards.png", MADE_BY)
     for fig in figures:
         assert fig.axes[0].get_xlim() == (0.5, 2.5)  # iterations 1 and 2 (stage 2's first), half a step out
         ticks = [t for t in fig.axes[0].get_xticks() if 0.5 <= t <= 2.5]
@@ -48,7 +50,7 @@ def test_the_short_run_keeps_its_iterations_in_view(figures, tmp_path):
 
 
 def test_each_reward_point_is_drawn(figures, tmp_path):
-    rl_figures.reward_curves(ROWS, tmp_path / "rewards.png")
+    rl_figures.reward_curves(ROWS, tmp_path / "rewards.png", MADE_BY)
     fig = figures[0]
     ax = fig.axes[0]
     pixels = np.asarray(fig.canvas.buffer_rgba())[..., :3]  # (H, W, 3)
