@@ -11,6 +11,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from vtao_lib.config import load_config
+from vtao_lib.sim.contacts import new_link_forces
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.study import BASE_PROFILE
@@ -36,8 +37,10 @@ def _displaced_drift(env: BimanualBottleCapEnv) -> tuple[float, float]:
         x, y, z, w = (turn * Rotation.from_quat([x, y, z, w])).as_quat()
         d.qpos[adr + 3 : adr + 7] = [w, x, y, z]
         mujoco.mj_kinematics(scene.m, d)
-        tracker = HonestyTracker()
-        scene.meter._record_bottle(tracker)
+        tracker, meter = HonestyTracker(), scene.meter
+        meter.begin_step()  # one substep's log, read where the substep would have left the bottle
+        meter.measure(0.0, tracker, new_link_forces())
+        meter.finish_step(tracker)
         return tracker.max_bottle_tilt, tracker.max_bottle_shift
     com, orn = p.getBasePositionAndOrientation(scene.bottle_id, physicsClientId=scene.client)
     # turn about the bottle frame's origin, where the reset put it: the centre of mass swings with it

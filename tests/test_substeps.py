@@ -1,10 +1,13 @@
 """The lean per-substep bookkeeping of the MuJoCo scene (``sim/mujoco/substeps.py``) records what the
-original one did (``tests/reference_bookkeeping.py``), to the last bit, over episodes of both stages.
+original one did (``tests/reference_bookkeeping.py``, with gate v2's quantities), to the last bit (the
+stage-2 bottle's tilt and shift to 1e-12), over episodes of both stages.
 
 Each substep of each episode is recorded twice on the same ``MjData``: by the scene's meter (the code under
-test, inside ``MujocoScene.step``) and by the reference into copies of the tracker and link forces. The
-episodes (the scripted pinch twist with the left wrap's hold, and random actions) are checked to contain
-every case the bookkeeping distinguishes, so that agreement is not agreement on empty substeps.
+test, inside ``MujocoScene.step``) and by the reference into a tracker and link forces of its own; what the
+meter records at once is compared after every substep, its per-step reductions (peak speeds, the bottle's
+drift) after every control step. The episodes (the scripted pinch twist with the left wrap's hold, and
+random actions) are checked to contain every case the bookkeeping distinguishes, so that agreement is not
+agreement on empty substeps.
 """
 
 from __future__ import annotations
@@ -23,11 +26,15 @@ from vtao_lib.sim.pinch_gait import scripted_actions
 
 KEYS = ("tactile", "joint_pos", "joint_vel")
 DRIFT = ("max_bottle_tilt", "max_bottle_shift")
+PER_SUBSTEP = (
+    "explained", "unexplained", "stuck", "max_penetration", "peak_cap_contact_force",
+    "peak_body_contact_force", "max_hand_contact_force",
+)  # fmt: skip
 
 
 def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) -> tuple[dict, bool]:
-    """Step ``actions`` (after a reset), checking every substep; returns the episode summary and the
-    reference's honest verdict of the same episode."""
+    """Step ``actions`` (after a reset), checking every substep and every control step; returns the episode
+    summary and the reference's honest verdict of the same episode."""
     scene = env.scene
     lean = scene.meter.measure
     body = scene.bottle_body
@@ -35,19 +42,19 @@ def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) 
     if env.stage == 2:  # the bottle where the reset left it
         hold = (scene.d.xpos[body].copy(), scene.d.xmat[body].reshape(3, 3)[:, 2].copy())
     episode = HonestyTracker()
-    step_tracker = [HonestyTracker()]
+    step = {"lean": None, "reference": HonestyTracker(), "links": None}  # this control step's trackers
 
     def both(d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray) -> bool:
-        ref_tracker, ref_links, ref_before = copy.copy(tracker), link_forces.copy(), copy.copy(tracker)
+        if step["lean"] is not tracker:  # the first substep of a control step
+            step.update(lean=tracker, reference=HonestyTracker(), links=link_forces.copy())
+        ref_tracker, ref_links = step["reference"], step["links"]
+        ref_before = copy.copy(ref_tracker)
         ref_flag = reference.measure_substep(scene, d_theta, ref_tracker, ref_links, hold)
         flag = lean(d_theta, tracker, link_forces)
         assert flag == ref_flag
-        lean_fields, ref_fields = dataclasses.asdict(tracker), dataclasses.asdict(ref_tracker)
-        for name in DRIFT:  # the same distance and angle, as float expressions that round differently
-            assert lean_fields.pop(name) == pytest.approx(ref_fields.pop(name), rel=1e-12, abs=1e-15)
-        assert lean_fields == ref_fields
+        for name in PER_SUBSTEP:  # what the meter records at once (its speeds: at the step's end)
+            assert getattr(tracker, name) == getattr(ref_tracker, name), name
         np.testing.assert_array_equal(link_forces, ref_links)
-        step_tracker[0] = tracker
         pairs, _ = reference.hand_bottle_pairs(scene)
         on_cap = scene.geom_on_cap[pairs[:, 2]] if len(pairs) else np.zeros(0, bool)
         moving = abs(d_theta) > 1e-9
@@ -58,17 +65,24 @@ def side_by_side(env: BimanualBottleCapEnv, actions: np.ndarray, seen: Counter) 
         seen["hand-hand contact"] += reference.hand_hand_force(scene) > 0.0
         kicked = reference.joint_speeds(scene) > env.cfg.honesty.max_hand_joint_speed
         seen["kicked hand on the turning cap"] += bool(moving and on_cap.any() and kicked.any())
-        seen["stuck substeps"] += bool(moving and tracker.stuck != ref_before.stuck)
-        seen["sliding turning contact"] += bool(moving and on_cap.any() and tracker.stuck == ref_before.stuck)
-        seen["bottle drift"] += tracker.max_bottle_shift > 0.0
+        seen["stuck substeps"] += bool(moving and ref_tracker.stuck != ref_before.stuck)
+        seen["sliding turning contact"] += bool(
+            moving and on_cap.any() and ref_tracker.stuck == ref_before.stuck
+        )
+        seen["bottle drift"] += ref_tracker.max_bottle_shift > 0.0
         return flag
 
     scene.meter.measure = both
     try:
         for action in actions:
             _, _, terminated, truncated, info = env.step(action)
-            reference_step = copy.copy(step_tracker[0])
-            episode.merge(reference_step)
+            ref_tracker = step["reference"]
+            ref_tracker.record_link_force(float(step["links"].max()) / scene.substeps)
+            lean_fields, ref_fields = dataclasses.asdict(step["lean"]), dataclasses.asdict(ref_tracker)
+            for name in DRIFT:  # the same distance and angle, as float expressions that round differently
+                assert lean_fields.pop(name) == pytest.approx(ref_fields.pop(name), rel=1e-12, abs=1e-15)
+            assert lean_fields == ref_fields
+            episode.merge(ref_tracker)
             if terminated or truncated:
                 break
     finally:

@@ -43,7 +43,6 @@ from vtao_lib.sim.honesty import (
     breaks_honesty,
     gate_failures,
     guard_penalty,
-    honest_success,
     honest_success_v1,
 )
 from vtao_lib.sim.physics_bounds import NON_FINITE, describe, physics_breaches
@@ -240,12 +239,13 @@ class BimanualBottleCapEnv(gym.Env):
 
     def _info(self, q: RewardInputs, terms: dict, step: HonestyTracker) -> dict:
         honesty, ep = self.cfg.honesty, self.episode
+        failures = gate_failures(ep, honesty)
         return {
             "reward_terms": terms,
             "cap_angle": q.a_c,
             "cap_speed": q.v_c,
             "success": q.a_c > honesty.success_angle,
-            "honest_success": honest_success(q.a_c, ep, honesty),
+            "honest_success": q.a_c > honesty.success_angle and not failures,  # honesty.honest_success
             "honest_success_v1": honest_success_v1(
                 q.a_c,
                 ep,
@@ -254,7 +254,7 @@ class BimanualBottleCapEnv(gym.Env):
                 honesty.max_penetration,
                 honesty.max_contact_force,
             ),  # fmt: skip
-            "gate_failures": gate_failures(ep, honesty),
+            "gate_failures": failures,
             "cap_angle_explained": ep.explained,
             "cap_angle_unexplained": ep.unexplained,
             "explained_fraction": ep.explained_fraction,

@@ -107,17 +107,31 @@ class HonestyTracker:
         """Add one physics substep: the cap turned ``d_theta`` rad, explained and/or stuck; the deepest
         penetration (m), the largest single hand-cap and hand-body normal forces (N), the cap's speed about
         its axis and on its hinge, the fastest hand joint (rad/s)."""
+        self.record_turn(d_theta, explained, stuck)
+        self.record_contacts(penetration, cap_force, body_force)
+        self.record_speeds(abs(cap_speed), abs(hinge_speed), joint_speed)
+
+    def record_turn(self, d_theta: float, explained: bool, stuck: bool) -> None:
+        """Add one substep's rotation (rad), explained and/or stuck."""
         if explained:
             self.explained += d_theta
         else:
             self.unexplained += d_theta
         if stuck:
             self.stuck += d_theta
+
+    def record_contacts(self, penetration: float, cap_force: float, body_force: float) -> None:
+        """Add the deepest penetration (m) and the largest single hand-cap and hand-body forces (N) of one
+        or more substeps."""
         self.max_penetration = max(self.max_penetration, penetration)
         self.peak_cap_contact_force = max(self.peak_cap_contact_force, cap_force)
         self.peak_body_contact_force = max(self.peak_body_contact_force, body_force)
-        self.peak_cap_speed = max(self.peak_cap_speed, abs(cap_speed))
-        self.peak_hinge_speed = max(self.peak_hinge_speed, abs(hinge_speed))
+
+    def record_speeds(self, cap_speed: float, hinge_speed: float, joint_speed: float) -> None:
+        """Add the largest speeds (rad/s, >= 0) of one or more substeps: the cap about its axis and on its
+        hinge, the fastest hand joint."""
+        self.peak_cap_speed = max(self.peak_cap_speed, cap_speed)
+        self.peak_hinge_speed = max(self.peak_hinge_speed, hinge_speed)
         self.peak_hand_joint_speed = max(self.peak_hand_joint_speed, joint_speed)
 
     def record_hand_contact(self, force: float) -> None:

@@ -251,6 +251,7 @@ class MujocoScene(SceneBase):
         tracker, link_forces, c_flag = HonestyTracker(), new_link_forces(), False
         start, qpos, cap = self.cap_angle, d.qpos, self.cap_qadr
         before = float(qpos[cap])
+        meter.begin_step()
         for _ in range(self.substeps):
             mujoco.mj_step(m, d)
             after = float(qpos[cap])
@@ -258,6 +259,7 @@ class MujocoScene(SceneBase):
             c_flag |= meter.measure(d_theta, tracker, link_forces)
             self.cap_angle += d_theta
             before = after
+        meter.finish_step(tracker)
         tracker.record_link_force(float(link_forces.max()) / self.substeps)
         return StepMeasurement(self.cap_angle - start, c_flag, tracker)
 

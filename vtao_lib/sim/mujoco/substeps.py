@@ -4,9 +4,10 @@ What ``contacts.measure_substep`` records from a :class:`contacts.Contacts` reco
 definition, which PyBullet uses), computed here without building one: every contact of ``data.contact`` is
 classified once by a per-model table of geom pairs (hand-bottle, hand-hand or neither); normal forces are
 read as ``efc_force[efc_address]`` (the normal row of an elliptic cone); hand point velocities and the
-cap axis are computed only when a contact of an unkicked hand has to explain a turning cap; each hand's
-fastest joint (the kick test and gate v2's joint speed) and, in stage 2, the bottle's tilt and shift are
-read every substep. The records are the definition's to the last bit (``tests/test_substeps.py`` runs today's
+cap axis are computed only when a contact of an unkicked hand has to explain a turning cap, and a hand's
+joints (the kick test) only when its cap contact has to; the velocities (and in stage 2 the bottle's pose)
+of every substep are logged and reduced once per control step (gate v2's peak speeds, the bottle's tilt
+and shift). The records are the definition's to the last bit (``tests/test_substeps.py`` runs today's
 and the original bookkeeping side by side over recorded episodes of both stages).
 
 Python floats and lists, not numpy: a substep has 0 to 4 hand contacts, and 64 substeps run per control
@@ -42,80 +43,112 @@ class SubstepMeter:
         self.qvel = d.qvel  # a view of a fixed buffer: valid for the data's lifetime
         self.cap_dadr = scene.cap_dadr
         self.spin_dadr = scene.free_dadr + 5 if scene.stage == 2 else -1  # the free bottle's own z spin
-        self.hand_qvel = [d.qvel[_dof_slice(scene.right.dadr)], d.qvel[_dof_slice(scene.left.dadr)]]  # views
+        self.hand_dofs = [_dof_slice(scene.right.dadr), _dof_slice(scene.left.dadr)]
+        self.hand_qvel = [d.qvel[dofs] for dofs in self.hand_dofs]  # views
         self.bottle_body, self.cap_joint_xyz = scene.bottle_body, scene.bottle.cap_joint_xyz
         self.bottle_xpos, self.bottle_xmat = d.xpos[scene.bottle_body], d.xmat[scene.bottle_body]  # views
         self.free = scene.stage == 2
-        self.hold = ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))  # the bottle's origin and axis where the hold took it
+        self.hold = (
+            np.zeros(3),
+            np.array([0.0, 0.0, 1.0]),
+        )  # the bottle's origin and axis where the hold took it
         self.welded, self._axis = scene.stage == 1, None
         self.geom_body = m.geom_bodyid.tolist()
         self.body_root = m.body_rootid.tolist()
         self.pair = _pair_table(geom_side, geom_link, geom_on_cap, geom_on_bottle)
+        # a control step's substeps, logged and reduced once at its end: velocities [substeps, nv], the free
+        # bottle's position [substeps, 3] and rotation [substeps, 9]
+        self._qvel_log = np.empty((scene.substeps, m.nv))
+        self._xpos_log, self._xmat_log = np.empty((scene.substeps, 3)), np.empty((scene.substeps, 9))
+        self._n = 0
 
     def start_hold(self) -> None:
         """Take the bottle's pose now (after the reset's ``mj_forward``) as where the hold took it."""
-        rot = self.bottle_xmat.tolist()
-        self.hold = (tuple(self.bottle_xpos.tolist()), (rot[2], rot[5], rot[8]))
+        self.hold = (self.bottle_xpos.copy(), self.bottle_xmat.reshape(3, 3)[:, 2].copy())
+
+    def begin_step(self) -> None:
+        """Start a control step's log."""
+        self._n = 0
 
     def measure(self, d_theta: float, tracker: HonestyTracker, link_forces: np.ndarray) -> bool:
         """Record the substep just stepped (the cap turned ``d_theta`` rad over it) into ``tracker`` and
         ``link_forces`` ([2, 25] N, summed per hand and link); returns whether the right hand touched the
-        cap."""
-        d, qvel = self.d, self.qvel
-        hinge_speed = cap_speed = float(
-            qvel[self.cap_dadr]
-        )  # about its axis: the hinge, plus the bottle's spin
+        cap. Its speeds (and the free bottle's pose) are logged for ``finish_step``."""
+        d, n = self.d, self._n
+        self._qvel_log[n] = self.qvel
         if self.free:
-            cap_speed += float(qvel[self.spin_dadr])
-            self._record_bottle(tracker)
-        right, left = self.hand_qvel[0].tolist(), self.hand_qvel[1].tolist()
-        joint_speeds = (max(max(right), -min(right)), max(max(left), -min(left)))
-        joint_speed = max(joint_speeds)
+            self._xpos_log[n], self._xmat_log[n] = self.bottle_xpos, self.bottle_xmat
+        self._n = n + 1
         still = abs(d_theta) <= STILL
-        ncon = d.ncon
-        if not ncon:
-            tracker.record(d_theta, still, still, 0.0, 0.0, 0.0, cap_speed, hinge_speed, joint_speed)
-            tracker.record_hand_contact(0.0)
-            return False
-        contact, pair = d.contact, self.pair
-        touches, between_hands = [], []
-        for k, (g1, g2) in enumerate(contact.geom.tolist()):
-            kind = pair[g1][g2]
-            if kind is HAND_HAND:
-                between_hands.append(k)
-            elif kind is not None:
-                touches.append((k, *kind))
-        if not (touches or between_hands):
-            tracker.record(d_theta, still, still, 0.0, 0.0, 0.0, cap_speed, hinge_speed, joint_speed)
-            tracker.record_hand_contact(0.0)
-            return False
-        address = contact.efc_address.tolist() if self.elliptic else None
-        hand_force = 0.0
+        if d.ncon:
+            contact, pair = d.contact, self.pair
+            touches, between_hands = [], []
+            for k, (g1, g2) in enumerate(contact.geom.tolist()):
+                kind = pair[g1][g2]
+                if kind is HAND_HAND:
+                    between_hands.append(k)
+                elif kind is not None:
+                    touches.append((k, *kind))
+            if touches or between_hands:
+                return self._touching(d_theta, still, touches, between_hands, tracker, link_forces)
+        if still:  # honesty.HonestyTracker.record_turn, written out: most substeps come here
+            tracker.explained += d_theta
+            tracker.stuck += d_theta
+        else:
+            tracker.unexplained += d_theta
+        return False
+
+    def finish_step(self, tracker: HonestyTracker) -> None:
+        """Record the control step's largest speeds (and the free bottle's tilt and shift) from its log."""
+        n = self._n
+        log = self._qvel_log[:n]  # [n, nv]
+        hinge = log[:, self.cap_dadr]  # [n]
+        cap = (
+            hinge + log[:, self.spin_dadr] if self.free else hinge
+        )  # about its axis: hinge + the bottle's spin
+        joints = max(float(np.abs(log[:, dofs]).max()) for dofs in self.hand_dofs)
+        tracker.record_speeds(float(np.abs(cap).max()), float(np.abs(hinge).max()), joints)
+        if self.free:
+            position, axis = self.hold
+            cosines = np.clip(self._xmat_log[:n][:, 2::3] @ axis, -1.0, 1.0)  # [n] the axis now . at the hold
+            shifts = np.sqrt(np.sum((self._xpos_log[:n] - position) ** 2, axis=1))  # [n] m
+            tracker.record_bottle(math.acos(float(cosines.min())), float(shifts.max()))
+
+    def _touching(self, d_theta, still, touches, between_hands, tracker, link_forces) -> bool:
+        """``measure`` for a substep with hand-bottle (``touches``: (id, side, link, on_cap, hand geom)) or
+        hand-hand contacts (ids)."""
+        address = self.d.contact.efc_address.tolist() if self.elliptic else None
         if between_hands:  # numpy's reduction, as the definition sums them
-            hand_force = float(np.add.reduce(self.normal_forces(between_hands, address)))
-        tracker.record_hand_contact(hand_force)
+            tracker.record_hand_contact(float(np.add.reduce(self.normal_forces(between_hands, address))))
         if not touches:
-            tracker.record(d_theta, still, still, 0.0, 0.0, 0.0, cap_speed, hinge_speed, joint_speed)
+            tracker.record_turn(d_theta, still, still)
             return False
         forces = self.normal_forces([t[0] for t in touches], address)
-        dist = contact.dist.tolist()
-        depth, cap_force, body_force, c_flag, driven = 0.0, 0.0, 0.0, False, []
+        dist = self.d.contact.dist.tolist()
+        depth, cap_force, body_force, c_flag, driven, kicked = 0.0, 0.0, 0.0, False, [], {}
         for (k, side, link, on_cap, hand_geom), force in zip(touches, forces, strict=True):
             link_forces[side, link] += force
             depth = max(depth, max(-dist[k], 0.0))
             if on_cap:
                 c_flag |= side == 0
                 cap_force = max(cap_force, force)
-                if joint_speeds[side] <= self.max_joint_speed:  # a kicked hand explains nothing
+                if still:  # nothing to explain
+                    continue
+                if side not in kicked:  # a joint faster than its motors can drive it: explains nothing
+                    speeds = self.hand_qvel[side].tolist()
+                    kicked[side] = max(max(speeds), -min(speeds)) > self.max_joint_speed
+                if not kicked[side]:
                     driven.append((k, hand_geom, force))
             else:
                 body_force = max(body_force, force)
         explained = stuck = still
         if not still and driven:
+            cap_speed = float(self.qvel[self.cap_dadr])
+            if self.free:
+                cap_speed += float(self.qvel[self.spin_dadr])
             explained, stuck = self._turning(d_theta, cap_speed, driven)
-        tracker.record(
-            d_theta, explained, stuck, depth, cap_force, body_force, cap_speed, hinge_speed, joint_speed
-        )
+        tracker.record_turn(d_theta, explained, stuck)
+        tracker.record_contacts(depth, cap_force, body_force)
         return c_flag
 
     def normal_forces(self, ids: list[int], address: list[int] | None = None) -> list[float]:
@@ -123,10 +156,10 @@ class SubstepMeter:
         ``contact.efc_address`` as a list, when the caller has read it already)."""
         d = self.d
         if self.elliptic:  # the normal row of a contact comes first
-            force = d.efc_force
+            force = d.efc_force.tolist()
             if address is None:
                 address = d.contact.efc_address.tolist()
-            return [float(force[address[k]]) for k in ids]
+            return [force[address[k]] for k in ids]
         wrench, out = np.zeros(6), []
         for k in ids:
             mujoco.mj_contactForce(self.m, d, k, wrench)
@@ -162,14 +195,6 @@ class SubstepMeter:
             if explained and stuck:
                 break
         return explained, stuck
-
-    def _record_bottle(self, tracker: HonestyTracker) -> None:
-        """The free bottle's tilt and shift from where the hold took it, into ``tracker``."""
-        (hx, hy, hz), (zx, zy, zz) = self.hold
-        x, y, z = self.bottle_xpos.tolist()
-        rot = self.bottle_xmat.tolist()
-        cos_tilt = min(max(rot[2] * zx + rot[5] * zy + rot[8] * zz, -1.0), 1.0)
-        tracker.record_bottle(math.acos(cos_tilt), math.sqrt((x - hx) ** 2 + (y - hy) ** 2 + (z - hz) ** 2))
 
     def _read_axis(self) -> tuple[tuple, tuple]:
         """The cap axis as float tuples; kept for the model's lifetime in stage 1, where the bottle is welded
