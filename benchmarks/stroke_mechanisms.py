@@ -3,7 +3,8 @@
 Replays episodes (the committed stage-1 pinch policy of the study, and the scripted pinch twist beside it)
 and, after every physics substep, reads the engine's own quantities at the events gate v2 rejects:
 
-* **fast joints** (a hand joint past ``JOINT_EVENT`` = 2x the motors' speed): which joint, and which
+* **fast joints** (a hand joint past ``JOINT_EVENT`` = 2x the motors' speed): which joint, whether it sat at
+  an end of its range (``LIMIT_BAND``), and which
   generalized force pushed it that substep, split as MuJoCo computes it: the motor (``qfrc_actuator``),
   damping (``qfrc_passive``), the hand's contacts (``J_p^T f`` of each contact, from ``mj_contactForce`` and
   ``mj_jac``) and the other constraints (the coupled-joint equality, joint limits: ``qfrc_constraint``
@@ -44,6 +45,7 @@ JOINT_EVENT = 8.0  # rad/s: twice the motors' 4 rad/s
 FORCE_EVENT = 46.0  # N: gate v2's single-contact limit
 COAST_WINDOW = 0.005  # s after the last explained substep
 PINCH_PROFILE = "config/study/pinch_wrap_mujoco.yaml"
+LIMIT_BAND = 0.01  # rad: a joint this close to an end of its range is at its limit
 PERCENTILES = (("p10", 10), ("median", 50), ("max", 100))
 
 
@@ -75,7 +77,7 @@ class Forensics:
         self.scene.meter.measure = self._lean
 
     def _record(self, d_theta: float, explained: bool) -> None:
-        scene, m, d = self.scene, self.scene.m, self.scene.d
+        scene, d = self.scene, self.scene.d
         key = "explained" if explained else "unexplained"
         self.rotation[key] += abs(d_theta)
         if explained and abs(d_theta) > 1e-9:
@@ -132,15 +134,15 @@ class Forensics:
             "other_constraints": float(d.qfrc_constraint[dof]) - by_contacts,
         }
         pushing = max(forces, key=lambda name: sign * forces[name])  # the term most along the motion
-        joint = m.joint(m.dof_jntid[dof]).name
+        jnt = m.dof_jntid[dof]
+        lo, hi = m.jnt_range[jnt]
+        q = d.qpos[m.jnt_qposadr[jnt]]
+        at_limit = bool(m.jnt_limited[jnt]) and bool(min(q - lo, hi - q) < LIMIT_BAND)
         touching = any(c["side"] == side for c in contacts)
         return {
-            "joint": joint,
-            "speed": velocity,
-            "forces": forces,
-            "pushing": pushing,
-            "hand_touching": touching,
-        }
+            "joint": m.joint(jnt).name, "speed": velocity, "forces": forces, "pushing": pushing,
+            "hand_touching": touching, "at_limit": at_limit,
+        }  # fmt: skip
 
 
 def policy_episodes(episodes: int) -> list[Forensics]:
@@ -197,6 +199,10 @@ def summary(runs: list[Forensics]) -> dict:
         "fast_joints": dict(Counter(e["joint"] for e in fast).most_common(8)),
         "fast_pushed_by": dict(Counter(e["pushing"] for e in fast).most_common()),
         "fast_with_hand_touching": sum(e["hand_touching"] for e in fast),
+        "fast_at_joint_limit": sum(e["at_limit"] for e in fast),
+        "fast_pushed_by_when_not_at_limit": dict(
+            Counter(e["pushing"] for e in fast if not e["at_limit"]).most_common()
+        ),
         "fast_speed_max": max((abs(e["speed"]) for e in fast), default=0.0),
         "hard_contact_substeps": len(hard),
         "hard_links": dict(

@@ -44,6 +44,7 @@ class Hand:
         index = joint_info_index(body, self.client, 1)
         links = joint_info_index(body, self.client, 12)
         self.joints = np.array([index[prefix + n] for n in JOINT_NAMES])  # [24] PyBullet joint indices
+        self.joint_list = self.joints.tolist()
         floating = (prefix + BASE_JOINT_NAMES[0]) in index
         self.base_joints = np.array([index[prefix + n] for n in BASE_JOINT_NAMES] if floating else [], int)
         self.palm_link = links[prefix + "palm"]

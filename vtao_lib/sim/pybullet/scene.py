@@ -294,9 +294,9 @@ class BottleCapScene(SceneBase):
 
     def _fastest_joint(self, hand: Hand) -> float:
         """The hand's largest joint speed (rad/s): past ``max_hand_joint_speed`` the solver, not the hand's
-        motors, moved it."""
-        _, qd = hand.joint_state()
-        return float(np.max(np.abs(qd)))
+        motors, moved it. Plain floats: read every substep."""
+        states = p.getJointStates(hand.body, hand.joint_list, physicsClientId=self.client)
+        return max(abs(state[1]) for state in states)
 
     # ----- geometry queries ----------------------------------------------------------------------------
     def bottle_pose(self) -> tuple[np.ndarray, np.ndarray]:
