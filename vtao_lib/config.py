@@ -91,6 +91,9 @@ class MujocoConfig:
     cap_friction_solimp: list = _f(doc="(dmin, dmax, width) of the cap hinge's frictionloss")
     position_kp: float = _f(lo=0.1, doc="hand position actuators: N·m/rad of the finger motors")
     motor_damping: float = _f(lo=0.0, doc="s: joint damping = motor force limit x this / finger_max_speed")
+    finger_armature: float = _f(
+        lo=0.0, doc="kg m^2: reflected motor inertia of every hand joint but the wrist's"
+    )
 
 
 @dataclass(frozen=True)

@@ -240,6 +240,7 @@ def _add_hand(spec: mujoco.MjSpec, cfg: EnvConfig, side: str, floating_base: boo
             range=list(link.limits),
             limited=True,
             damping=cfg.mujoco.motor_damping * force / phys.finger_max_speed,
+            armature=0.0 if link.joint.startswith("WR") else cfg.mujoco.finger_armature,
         )
         if link.joint in COUPLED_JOINTS:
             spec.add_equality(

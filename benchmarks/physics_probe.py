@@ -1,0 +1,112 @@
+"""A physics setting against the stroke (issue 29 §2): the same episodes under each value, judged by gate v2.
+
+For each value of one MuJoCo setting (``--setting``, a field of ``env.mujoco``, e.g. ``finger_armature``):
+
+* the scripted pinch twist with the left wrap and the fingertip gait, one episode on each seen bottle at the
+  study's evaluation seeds: do the twists that a hand can make still pass?
+* the committed stage-1 pinch policy of the study, the same episodes: does its stroke still turn the cap,
+  and with which per-substep peaks (it was trained on today's physics: a stroke that stops paying here is
+  what the setting is for; a grip learned under it is the next step)?
+* uniform random actions (``--random-steps`` control steps, episodes of 100): raw and honest successes,
+  the deepest penetration and the largest single contact.
+
+    python benchmarks/physics_probe.py --setting finger_armature --values 0 2e-4 --out FILE.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+from bench_common import emit_json, stdout_for_json_only, verdict  # noqa: E402
+from gait_protocol import gait_episodes  # noqa: E402
+from judge_gate import POLICIES, ROOT, judged  # noqa: E402
+from replay import load_policy, recorded_stage  # noqa: E402
+
+from vtao_lib.config import Config, load_config  # noqa: E402
+from vtao_lib.sim.env import BimanualBottleCapEnv  # noqa: E402
+from vtao_lib.study.learners import EVAL_SEED, run_episodes  # noqa: E402
+
+SCRIPTED = {
+    "pinch_wrap": "config/study/pinch_wrap_mujoco.yaml",
+    "fingertip_gait": "config/study/baseline_mujoco.yaml",
+}
+RANDOM_SEED = 0
+
+
+def with_setting(cfg: Config, setting: str, value: float) -> Config:
+    mujoco = dataclasses.replace(cfg.env.mujoco, **{setting: value})
+    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, mujoco=mujoco))
+
+
+def random_actions(cfg: Config, steps: int) -> dict:
+    env = BimanualBottleCapEnv(stage=1, obs_keys=("joint_pos",), config=cfg)
+    rng = np.random.default_rng(RANDOM_SEED)
+    summaries = []
+    try:
+        env.reset(seed=RANDOM_SEED)
+        for _ in range(steps):
+            *_, terminated, truncated, info = env.step(rng.uniform(-1.0, 1.0, 46))
+            if terminated or truncated:
+                summaries.append(info["episode_summary"])
+                env.reset()
+    finally:
+        env.close()
+    return {
+        "steps": steps,
+        "episodes": len(summaries),
+        "successes": sum(s["success"] for s in summaries),
+        "honest_successes": sum(s["honest_success"] for s in summaries),
+        "max_penetration": max(s["max_penetration"] for s in summaries),
+        "peak_contact_force": max(s["peak_contact_force"] for s in summaries),
+        "largest_cap_angle": max(abs(s["cap_angle"]) for s in summaries),
+        "physics_errors": sum(s["physics_error"] for s in summaries),
+    }
+
+
+def probe(setting: str, value: float, random_steps: int) -> dict:
+    out = {}
+    for name, profile in SCRIPTED.items():
+        cfg = with_setting(load_config(str(ROOT / profile)), setting, value)
+        out[name] = judged(gait_episodes(cfg, 1, summary_keys=None), per_episode=False)
+    model, norm, cfg, inputs = load_policy(POLICIES["pinch_stage1"], None)
+    cfg = with_setting(cfg, setting, value)
+    resets = [(EVAL_SEED + 100 * b, {"bottle": b}) for b in cfg.bottles.seen]
+    stage = recorded_stage(POLICIES["pinch_stage1"])
+    out["pinch_stage1_policy"] = judged(
+        run_episodes(model, norm, cfg, stage, list(cfg.bottles.seen), resets, inputs), per_episode=False
+    )
+    if random_steps:
+        out["random_actions"] = random_actions(with_setting(load_config(), setting, value), random_steps)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--setting", required=True, help="a field of env.mujoco, e.g. finger_armature")
+    parser.add_argument("--values", type=float, nargs="+", required=True)
+    parser.add_argument("--random-steps", type=int, default=2000)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args(argv)
+    fields = {f.name for f in dataclasses.fields(load_config().env.mujoco)}
+    if args.setting not in fields:
+        parser.error(
+            f"--setting: {args.setting!r} is not a field of env.mujoco (expected one of {sorted(fields)})"
+        )
+    started = time.perf_counter()
+    with stdout_for_json_only():
+        values = {str(value): probe(args.setting, value, args.random_steps) for value in args.values}
+    profiles = [str(ROOT / profile) for profile in SCRIPTED.values()]
+    result = {"benchmark": "physics_probe", "config": profiles, "setting": args.setting, "values": values}
+    emit_json({**result, **verdict({}, started)}, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
