@@ -46,3 +46,29 @@ def test_imports_run_one_way_and_never_into_a_training_script():
             if target in TRAINING_SCRIPTS and target != module:
                 wrong.append(f"{module} imports the training script {target}")
     assert not wrong, "\n".join(wrong)
+
+
+def _sim_imports(path: Path) -> list[str]:
+    return [t for t in _imports(path) if t.startswith("vtao_lib.sim.")]
+
+
+def test_the_backends_stand_apart_and_the_seam_imports_no_backend():
+    sim = PACKAGE / "sim"
+    wrong = [
+        f"sim/mujoco/{p.name} imports {t}"
+        for p in (sim / "mujoco").glob("*.py")
+        for t in _sim_imports(p)
+        if t.startswith("vtao_lib.sim.pybullet")
+    ]
+    wrong += [
+        f"sim/pybullet/{p.name} imports {t}"
+        for p in (sim / "pybullet").glob("*.py")
+        for t in _sim_imports(p)
+        if t.startswith("vtao_lib.sim.mujoco")
+    ]
+    wrong += [
+        f"sim/backend.py imports {t}"
+        for t in _sim_imports(sim / "backend.py")
+        if ".pybullet" in t or ".mujoco" in t
+    ]
+    assert not wrong, "\n".join(wrong)

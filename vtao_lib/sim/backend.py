@@ -1,4 +1,4 @@
-"""The physics seam: what the task asks of a simulator, and the backend a config selects.
+"""The physics seam: what the task asks of a simulator (``sim/scenes.py`` builds the one a config selects).
 
 ``env.py`` talks to the physics only through a :class:`TaskScene`. Each backend (``sim/pybullet/``,
 ``sim/mujoco/``) builds the same table, bottles and two Shadow hands from the same parameter tables
@@ -193,16 +193,3 @@ class SceneBase:
         """[5, 3] world fingertip points of the right hand at joint angles q_right [24]."""
         pos, rot = self.right.root_frame()
         return pos + fingertips_local(q_right, "right") @ rot.T
-
-
-def make_scene(cfg: EnvConfig, stage: int, bottles: list[Bottle]) -> TaskScene:
-    """The scene of ``cfg.backend``."""
-    if cfg.backend == "pybullet":
-        from vtao_lib.sim.pybullet.scene import BottleCapScene
-
-        return BottleCapScene(cfg, stage, bottles)
-    if cfg.backend == "mujoco":
-        from vtao_lib.sim.mujoco.scene import MujocoScene
-
-        return MujocoScene(cfg, stage, bottles)
-    raise ValueError(f"env.backend: expected one of {list(BACKENDS)}, got {cfg.backend!r}")

@@ -35,7 +35,6 @@ from gymnasium import spaces
 from vtao_lib.assets.bottles import Bottle, load_bottle_folder, make_bottle_set, select_bottles
 from vtao_lib.assets.hand_model import JOINT_LIMITS, TACTILE_SENSORS
 from vtao_lib.config import Config, load_config
-from vtao_lib.sim.backend import make_scene
 from vtao_lib.sim.camera import HeadCamera
 from vtao_lib.sim.honesty import (
     GATE_QUANTITIES,
@@ -47,6 +46,7 @@ from vtao_lib.sim.honesty import (
 )
 from vtao_lib.sim.physics_bounds import NON_FINITE, describe, physics_breaches
 from vtao_lib.sim.rewards import RewardInputs, axis_tilt, quaternion_angle, reward_terms, rotation_vector
+from vtao_lib.sim.scenes import make_scene
 from vtao_lib.sim.targets import smoothed_action
 
 OBS_KEYS = (

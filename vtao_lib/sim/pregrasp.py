@@ -28,6 +28,9 @@ RIGHT_HAND_ROTATION = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.
 # its thumb (-x local) is on top (+z world).
 LEFT_HAND_ROTATION = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 
+LEFT_MIN_GRASP_HEIGHT = 0.065  # m, keeps the left little finger off the table on short bottles
+LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
+
 FINGERTIP_CLEARANCE = 0.004  # m, gap between a pre-grasp fingertip's pad and the cap surface
 FINGERTIP_RADIUS = 0.007  # m, distal capsule radius (hand_model)
 PAD_SPREAD = 0.011  # m, first and middle fingertips sit this far either side of the cap's x axis
@@ -209,3 +212,12 @@ def left_pregrasp(bottle: Bottle, kind: str) -> tuple[np.ndarray, np.ndarray | N
 
         return _solved_once("left", kind, bottle, lambda: solve_left_wrap(bottle))
     raise ValueError(f"env.left_pregrasp: expected one of ['palm', 'wrap'], got {kind!r}")
+
+
+def left_root_position(bottle: Bottle, palm_local: np.ndarray) -> np.ndarray:
+    """[3] where the left hand's root goes so that its palm centre (``palm_local`` [3], in the root frame with
+    the base joints at 0) faces the body ``LEFT_GRASP_GAP`` away, at 40 % of the body height (at least
+    ``LEFT_MIN_GRASP_HEIGHT``); the root turned by ``LEFT_HAND_ROTATION``."""
+    height = max(0.4 * bottle.body_height, LEFT_MIN_GRASP_HEIGHT)
+    target = np.array([-0.01, bottle.body_radius + LEFT_GRASP_GAP, height])
+    return target - LEFT_HAND_ROTATION @ palm_local

@@ -33,9 +33,8 @@ from vtao_lib.sim.hand_geometry import PALM_CENTRE_LOCAL
 from vtao_lib.sim.honesty import HonestyTracker
 from vtao_lib.sim.mujoco.model import build_model
 from vtao_lib.sim.mujoco.substeps import SubstepMeter
-from vtao_lib.sim.mujoco.tiny_renderer import TinyRendererMirror
-from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION
-from vtao_lib.sim.pybullet.scene import LEFT_GRASP_GAP, LEFT_MIN_GRASP_HEIGHT
+from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION, left_root_position
+from vtao_lib.sim.shared_renderer import TinyRendererMirror
 from vtao_lib.sim.targets import ACTUATED, next_base_targets, next_joint_targets
 
 PART_NONE, PART_BODY, PART_CAP = 0, 1, 2
@@ -223,9 +222,7 @@ class MujocoScene(SceneBase):
         """Anchor the left base so that its palm faces the body 6 cm away, at 40 % of the body height."""
         frames = forward_kinematics(self.left.joint_state()[0], "left")
         palm = frames["palm"][:3, :3] @ PALM_CENTRE_LOCAL + frames["palm"][:3, 3]  # [3] forearm frame
-        height = max(0.4 * self.bottle.body_height, LEFT_MIN_GRASP_HEIGHT)
-        target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, height])
-        self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
+        self.left.set_root_pose(left_root_position(self.bottle, palm), LEFT_HAND_ROTATION)
 
     def _link_penetration(self) -> dict[tuple[int, int], float]:
         """Depth (m) of each hand link inside the bottle by (side, link), in the posed state (its kinematics

@@ -35,13 +35,11 @@ from vtao_lib.sim.contacts import (
     rigid_point_velocity,
 )
 from vtao_lib.sim.honesty import STILL, HonestyTracker
-from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION
+from vtao_lib.sim.pregrasp import LEFT_HAND_ROTATION, left_root_position
 from vtao_lib.sim.pybullet.hand import Hand
 from vtao_lib.sim.pybullet.render import render_camera
 from vtao_lib.sim.rewards import axis_tilt
 
-LEFT_MIN_GRASP_HEIGHT = 0.065  # m, keeps the left little finger off the table on short bottles
-LEFT_GRASP_GAP = 0.06  # m, palm distance from the body surface in the pre-grasp (the stage-2 target offset)
 _NO_VELOCITY = np.zeros(3)  # the velocity recorded where nobody asks for it
 
 
@@ -168,9 +166,7 @@ class BottleCapScene(SceneBase):
         self.left.reset_base(np.zeros(len(BASE_JOINT_NAMES)))
         self.left.set_root_pose(np.zeros(3), LEFT_HAND_ROTATION)
         palm = self.left.palm_centre_local()  # [3] in the forearm frame with the base joints at 0
-        height = max(0.4 * self.bottle.body_height, LEFT_MIN_GRASP_HEIGHT)
-        target = np.array([-0.01, self.bottle.body_radius + LEFT_GRASP_GAP, height])
-        self.left.set_root_pose(target - LEFT_HAND_ROTATION @ palm, LEFT_HAND_ROTATION)
+        self.left.set_root_pose(left_root_position(self.bottle, palm), LEFT_HAND_ROTATION)
 
     # ----- control and physics -------------------------------------------------------------------------
     def apply_action(self, action: np.ndarray) -> None:

@@ -1,8 +1,10 @@
-"""TinyRenderer drawing the MuJoCo scene: a physics-free PyBullet copy of the task, posed from MuJoCo.
+"""The shared renderer: PyBullet's TinyRenderer drawing another engine's state, the picture every backend
+and the dataset's capture share (the pre-trained encoders saw it).
 
-The same hands and bottles as the PyBullet backend (``pybullet/scene.py``), never stepped: before each
-frame the hands' joints, roots and base and the bottle's pose and cap angle are copied from the MuJoCo
-state. ``env.mujoco.renderer: tinyrenderer`` selects it (README "Physics backends" has both timings).
+A physics-free PyBullet copy of the task with the same hands and bottles as the PyBullet backend
+(``pybullet/scene.py``), never stepped: before each frame the hands' joints, roots and base and the bottle's
+pose and cap angle are copied from the drawn scene. The MuJoCo backend draws with it under
+``env.mujoco.renderer: tinyrenderer`` (docs/backends.md has both timings).
 """
 
 from __future__ import annotations
