@@ -415,3 +415,18 @@ def test_study_summary_interpolates_seeds_evaluated_at_different_steps():
     xs, curves = study_summary.seed_curves(even, "timesteps", "honest_success")
     np.testing.assert_allclose(xs, [0, 10])
     np.testing.assert_allclose(curves, [[0, 1], [0, 1]])
+
+
+def test_the_replay_command_plays_a_committed_study_policy_as_the_study_judged_it(capsys):
+    """``python -m vtao_lib.figures.replay`` on the committed stage-1 pinch policy: its first episode
+    (bottle 0 at the study's first seed) is the one ``benchmarks/judge_gate.py`` judged and committed."""
+    from vtao_lib.figures import replay as replay_command
+
+    root = Path(__file__).resolve().parents[1] / "results" / "benchmarks"
+    policy = root / "learnability" / "pinch_guard_asym_explained_ppo_mujoco" / "2" / "policy"
+    judged = json.loads((root / "gate_v2.json").read_text())["sets"]["pinch_stage1:seen"]["per_episode"][0]
+    assert replay_command.main([str(policy), "--episodes", "1"]) == 0
+    fields = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("bottle")).split()
+    assert int(fields[1]) == judged["bottle"] == 0
+    assert float(fields[fields.index("cap") + 1]) == pytest.approx(judged["cap_angle"], abs=0.006)
+    assert int(fields[fields.index("honest") + 1]) == judged["honest_success"]

@@ -1,4 +1,4 @@
-"""Replay a trained curriculum policy: what each episode did, and a strip of its frames.
+"""Replay a trained policy, the workflow's or the study's: what each episode did, and a strip of its frames.
 
     python -m vtao_lib.figures.replay artifacts/default/rl/VTAO/0/stage2/stage2_final.zip \
         --encoder artifacts/default/pretrain/VTAO/encoder.pt --episodes 20 --strip strip.png
@@ -9,6 +9,11 @@ normaliser beside it with ``rl.normalise``). The method and stage come from the 
 default profile). Episodes as ``vtao_lib.rl.replay`` plays them; one line each: bottle, steps, cap angle,
 explained share, penetration, control-step force, left links on the body, fall, success and honest
 success; then the shares. ``--strip`` renders the first episode as a row of head-camera frames.
+
+A study run folder of ``benchmarks/study.py`` (or its ``model.zip``; e.g. the committed
+``results/benchmarks/learnability/pinch_guard_asym_explained_ppo_mujoco/2/policy``) plays as the study
+evaluates it (``vtao_lib.study.committed``): its own configuration and stage from its state.json, the seen
+bottles in turn at the study's seeds.
 """
 
 from __future__ import annotations
@@ -26,6 +31,10 @@ from vtao_lib.rl.replay import REPLAY_SEED, episode_line, replay
 from vtao_lib.rl.rollout import rollout_frames
 from vtao_lib.rl.stage_checkpoint import read_state
 from vtao_lib.rl.trained_policy import load_trained_policy
+from vtao_lib.study.committed import is_study_run, load_study_policy, recorded_stage
+from vtao_lib.study.committed import replay as study_replay
+from vtao_lib.study.learners import EVAL_SEED
+from vtao_lib.study.learners import rollout_frames as study_frames
 
 STRIP_FRAMES = 8
 
@@ -46,6 +55,8 @@ def main(argv: list[str] | None = None) -> int:
         require_commit("vtao_lib.figures.replay")
     if args.episodes < 1:
         parser.error(f"--episodes: expected a positive number, got {args.episodes}")
+    if is_study_run(args.policy):
+        return replay_study_run(args)
     directory = args.policy.parent.parent if args.policy.parent.name == "checkpoints" else args.policy.parent
     state = read_state(directory) or {}
     variant, stage = args.variant or state.get("variant"), args.stage or state.get("stage")
@@ -63,6 +74,24 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{variant}, stage {stage}: {len(summaries)} episodes, {honest:.0%} honest, {raw:.0%} raw")
     if args.strip is not None:
         frames = rollout_frames(policy, cfg, stage, STRIP_FRAMES, REPLAY_SEED)
+        print(f"frames: {rollout_strip(frames, args.strip, provenance(cfg, 'vtao_lib.figures.replay'))}")
+    return 0
+
+
+def replay_study_run(args: argparse.Namespace) -> int:
+    """``main`` for a study run folder: its episodes and shares, and the strip."""
+    try:
+        model, norm, cfg, inputs = load_study_policy(args.policy, args.config, args.encoder)
+    except (ValueError, FileNotFoundError) as err:
+        raise SystemExit(f"vtao_lib.figures.replay: {err}") from err
+    stage = args.stage or recorded_stage(args.policy)
+    summaries = study_replay(model, norm, cfg, stage, args.episodes, inputs)
+    for s in summaries:
+        print(episode_line(s))
+    honest, raw = (np.mean([s[key] for s in summaries]) for key in ("honest_success", "success"))
+    print(f"{cfg.name}, stage {stage}: {len(summaries)} episodes, {honest:.0%} honest, {raw:.0%} raw")
+    if args.strip is not None:
+        frames = study_frames(model, norm, cfg, stage, STRIP_FRAMES, EVAL_SEED, inputs)
         print(f"frames: {rollout_strip(frames, args.strip, provenance(cfg, 'vtao_lib.figures.replay'))}")
     return 0
 
