@@ -1,4 +1,5 @@
-"""Figures of the task notebook (``notebooks/00_task.ipynb``): bottles, scene, ego views, scripted rewards.
+"""Figures of the task notebook (``notebooks/00_task.ipynb``): bottles, scene, ego views, scripted rewards;
+and the preview of a user's imported bottle (``figures/import_bottle.py``).
 
 Every figure is drawn on a fresh Agg :class:`~matplotlib.figure.Figure` (no pyplot state), has a fixed
 pixel size (the ``*_PX`` constants) and is saved without the "Software" PNG text chunk through a
@@ -9,7 +10,9 @@ deterministic); the env is reset with the profile's master seed.
 
 from __future__ import annotations
 
+import dataclasses
 import os
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -19,6 +22,7 @@ import pybullet as p
 from matplotlib.collections import PolyCollection
 from matplotlib.colors import ListedColormap
 
+from vtao_lib.assets.bottle_import import ImportedBottle
 from vtao_lib.assets.bottle_urdf import CAP_RGBA
 from vtao_lib.assets.bottles import SEEN_IDS, Bottle
 from vtao_lib.assets.hand_model import TACTILE_SENSORS
@@ -32,6 +36,9 @@ GALLERY_PX = (1000, 900)  # width, height of bottles.png
 EGO_PANEL_PX = (420, 600)  # width, height of one image size's column of ego_views.png
 SCENE_PX = (1100, 480)  # scene.png
 REWARD_PX = (900, 900)  # task_rewards.png
+PREVIEW_PX = (900, 640)  # an imported bottle's preview.png
+PREVIEW_GAP = 0.012  # m, how far the preview lifts the cap off its body
+PREVIEW_NOTES = 6  # lines of settings and notes under the preview
 SCENE_EGO_SIZE = 224  # px, the ego view of scene.png
 THIRD_PERSON_PX = (400, 300)  # px, the third-person render of scene.png
 # Third-person camera of scene.png: on the person's right (-y), a little forward, looking across the table
@@ -126,6 +133,53 @@ def bottle_gallery(
     )
     fig.subplots_adjust(left=0.06, right=0.99, bottom=0.02, top=0.88, wspace=0.05, hspace=0.45)
     return save_png(fig, path, provenance)
+
+
+def bottle_preview(imported: ImportedBottle, path: str | os.PathLike, provenance: Mapping) -> Path:
+    """An imported bottle's two parts seen from the side (the cap lifted off the body by ``PREVIEW_GAP``)
+    with the neck line, beside the radius profile the neck was read from; the settings and notes below (the
+    first ``PREVIEW_NOTES``; all of them are in import.json)."""
+    bottle, neck = imported.bottle, imported.neck_height
+    lifted = dataclasses.replace(bottle, cap=bottle.cap.copy().apply_translation([0.0, 0.0, PREVIEW_GAP]))
+    fig = new_figure(PREVIEW_PX)
+    side, profile = fig.subplots(1, 2, width_ratios=[1.0, 1.3])
+    polys, colours = _side_polygons(lifted)
+    side.add_collection(PolyCollection(1e3 * polys, facecolors=colours, edgecolors=colours, linewidths=0.3))
+    reach = 1e3 * float(np.abs(polys[..., 0]).max()) + 6.0
+    side.set_xlim(-reach, reach)
+    side.set_ylim(-4.0, 1e3 * float(lifted.cap.bounds[1, 2]) + 6.0)
+    side.set_aspect("equal")
+    side.set_title(f"side view, the cap lifted {1e3 * PREVIEW_GAP:g} mm", fontsize=9)
+    side.set_xlabel("across the axis, mm", fontsize=8)
+    z, r = 1e3 * imported.profile.T
+    profile.plot(r, z, color="0.2", linewidth=1.2, label="widest radius of the cross-section")
+    profile.set_xlim(0.0, 1.1 * float(r.max()))
+    profile.set_title("radius profile along the axis", fontsize=9)
+    profile.set_xlabel("radius, mm", fontsize=8)
+    for ax in (side, profile):
+        ax.axhline(
+            1e3 * neck,
+            color="tab:red",
+            linestyle="--",
+            linewidth=1.0,
+            label=f"neck line, {1e3 * neck:.1f} mm",
+        )
+        ax.set_ylabel("height above the base, mm", fontsize=8)
+        ax.tick_params(labelsize=7)
+    profile.legend(fontsize=7, loc="lower left")
+    fig.suptitle(
+        f"{bottle.name}: body {2e3 * bottle.body_radius:.1f} mm wide, {1e3 * bottle.body_height:.1f} mm "
+        f"high; cap {2e3 * bottle.cap_radius:.1f} x {1e3 * bottle.cap_height:.1f} mm (diameter x height); "
+        f"neck {imported.settings['neck']}",
+        fontsize=10,
+    )
+    lines = [f"units: {imported.settings['units']}; axis: {imported.settings['up']}", *imported.notes]
+    if len(lines) > PREVIEW_NOTES:
+        lines = [*lines[: PREVIEW_NOTES - 1], f"and {len(lines) - PREVIEW_NOTES + 1} more notes: import.json"]
+    text = "\n".join(textwrap.shorten(line, 150, placeholder=" ...") for line in lines)
+    fig.text(0.01, 0.01, text, fontsize=7, va="bottom", family="monospace")
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.1 + 0.022 * len(lines), wspace=0.25)
+    return save_png(fig, path, provenance, f"imported bottle {bottle.name}: parts and neck line")
 
 
 # ----- ego views --------------------------------------------------------------------------------------
