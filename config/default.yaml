@@ -58,7 +58,7 @@ env:
     cap_friction_solimp: [0.999, 0.9999, 0.001]  # (0.005, 1), (0.995, 0.999): 0.085 rad/s
     position_kp: 20.0          # N·m/rad: the finger motor saturates 0.02 rad off its target
     motor_damping: 1.0         # joint damping d = force / finger_max_speed: full torque reaches 4 rad/s
-    finger_armature: 0.0       # kg m^2: none yet (MuJoCo Menagerie's Shadow hand: 2e-4; issue 29 probes it)
+    finger_armature: 0.0       # kg m^2: none; 2e-4 (Menagerie's Shadow hand) and 1e-3 made contacts 1.5-4x harder (docs/measurements.md)
   reward:
     alpha1: -5.0
     alpha2: 0.05
