@@ -11,12 +11,14 @@ For each value of one MuJoCo setting (``--setting``, a field of ``env.mujoco``, 
   the deepest penetration and the largest single contact.
 
     python benchmarks/physics_probe.py --setting finger_armature --values 0 2e-4 --out FILE.json
+    python benchmarks/physics_probe.py --setting contact_solimp --values "[0.95, 0.99, 0.001]" "[0.5, 0.99, 0.004]"
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import sys
 import time
 from pathlib import Path
@@ -40,7 +42,7 @@ SCRIPTED = {
 RANDOM_SEED = 0
 
 
-def with_setting(cfg: Config, setting: str, value: float) -> Config:
+def with_setting(cfg: Config, setting: str, value) -> Config:
     mujoco = dataclasses.replace(cfg.env.mujoco, **{setting: value})
     return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, mujoco=mujoco))
 
@@ -70,7 +72,7 @@ def random_actions(cfg: Config, steps: int) -> dict:
     }
 
 
-def probe(setting: str, value: float, random_steps: int) -> dict:
+def probe(setting: str, value, random_steps: int) -> dict:
     out = {}
     for name, profile in SCRIPTED.items():
         cfg = with_setting(load_config(str(ROOT / profile)), setting, value)
@@ -90,7 +92,9 @@ def probe(setting: str, value: float, random_steps: int) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--setting", required=True, help="a field of env.mujoco, e.g. finger_armature")
-    parser.add_argument("--values", type=float, nargs="+", required=True)
+    parser.add_argument(
+        "--values", type=json.loads, nargs="+", required=True, help="JSON: 2e-4, [0.5, 0.99, 0.004]"
+    )
     parser.add_argument("--random-steps", type=int, default=2000)
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
@@ -101,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     started = time.perf_counter()
     with stdout_for_json_only():
-        values = {str(value): probe(args.setting, value, args.random_steps) for value in args.values}
+        values = {json.dumps(value): probe(args.setting, value, args.random_steps) for value in args.values}
     profiles = [str(ROOT / profile) for profile in SCRIPTED.values()]
     result = {"benchmark": "physics_probe", "config": profiles, "setting": args.setting, "values": values}
     emit_json({**result, **verdict({}, started)}, args.out)
