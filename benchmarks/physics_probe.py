@@ -11,7 +11,7 @@ For each value of one MuJoCo setting (``--setting``, a field of ``env.mujoco``, 
   the deepest penetration and the largest single contact.
 
     python benchmarks/physics_probe.py --setting finger_armature --values 0 2e-4 --out FILE.json
-    python benchmarks/physics_probe.py --setting contact_solimp --values "[0.95, 0.99, 0.001]" "[0.5, 0.99, 0.004]"
+    python benchmarks/physics_probe.py --setting contact_solimp --values "[0.5, 0.99, 0.004]"
 """
 
 from __future__ import annotations
