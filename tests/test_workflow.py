@@ -88,7 +88,8 @@ def test_bad_config_fails_with_the_key_name(tmp_path):
 @pytest.mark.parametrize(("config", "folder"), [(None, "default"), ("config/smoke.yaml", "smoke")])
 def test_make_times_writes_into_the_profile_folder(config, folder):
     extra = [] if config is None else [f"CONFIG={config}"]
-    run = subprocess.run(["make", "-n", "times", "STAMP=", *extra], cwd=ROOT, capture_output=True, text=True)
+    command = ["make", "--no-print-directory", "-n", "times", "STAMP=", *extra]  # also under `make test`
+    run = subprocess.run(command, cwd=ROOT, capture_output=True, text=True)
     assert run.stdout.splitlines() == [
         f".venv/bin/python benchmarks/workflow_summary.py --profile {folder} "
         f"--out results/{folder}/workflow_times.json"
