@@ -363,7 +363,7 @@ def test_curriculum_runs_both_stages_and_writes_its_layout(curriculum_run, encod
     assert metadata["created_by"] == "vtao_lib.rl.curriculum" and "rl:" in metadata["config"]
     logs = []
     curriculum.train_curriculum(tiny_config(), "VTAO", 0, out, encoder_path, log=logs.append)
-    assert logs and all("already holds" in line for line in logs)
+    assert logs and all("up to date, not retrained" in line for line in logs)
 
 
 def policy_parameters(path) -> dict[str, torch.Tensor]:
@@ -416,14 +416,14 @@ def test_an_interrupted_stage_resumes_from_its_checkpoint(tmp_path):
     assert any("resuming" in line and "after iteration 1 of 2" in line for line in logs)
     rows = pd.read_csv(progress)
     assert list(rows.iteration) == [1, 2] and list(rows.timesteps) == [16, 32]
-    # Episodes of 10 steps: one ended in the first 16 steps; the resumed envs restart at step 16, so one
-    # more ends at step 26. The count carries over the interruption: 1, then 2.
-    assert list(rows.episodes) == [1, 2]
+    # Episodes of 10 steps end at steps 10, 20 and 30: the resumed env goes on with the episode it was in
+    # at step 16 (replayed, not reset), and the count carries over the interruption: 1, then 3.
+    assert list(rows.episodes) == [1, 3]
     assert PPO.load(final, device="cpu").num_timesteps == 32
-    # The normaliser resumed too: 1 reset + 16 steps before the checkpoint, 1 reset + 16 steps after.
-    assert saved_count(final) == pytest.approx(34, abs=1e-3)
+    # The normaliser resumed too: 1 reset + 16 steps before the checkpoint, 16 steps after (no new reset).
+    assert saved_count(final) == pytest.approx(33, abs=1e-3)
     checkpoint = json.loads((tmp_path / "stage1" / "state.json").read_text())["checkpoint"]
-    assert saved_count(tmp_path / "stage1" / checkpoint) == pytest.approx(34, abs=1e-3)
+    assert saved_count(tmp_path / "stage1" / checkpoint) == pytest.approx(33, abs=1e-3)
     assert json.loads((tmp_path / "stage1" / "state.json").read_text())["iterations"] == 2
     assert json.loads((tmp_path / "metadata.json").read_text())["iterations"] == 2
     # Another setting: the old run is set aside (not deleted) and the stage trains afresh.

@@ -23,9 +23,12 @@ Layout of ``out_dir``::
     metadata.json                   written last, once the final stage is done
 
 A stage resumes from its latest checkpoint (every ``rl.checkpoint_every`` iterations), also when its
-iteration budget was raised; a finished stage returns at once. A checkpoint of another run (other
-settings, another encoder or other stage-1 weights, by content hash) is set aside into ``stale-<time>/``
-and the stage starts fresh.
+iteration budget was raised, exactly: the resumed run is the uninterrupted one bit for bit (weights,
+optimizer, normaliser, RNG states, the envs' episodes, counters, progress.csv but its wall-clock column;
+``resume_snapshot``). A finished stage is never resumed: it is up to date (its final files, restored from
+its last checkpoint if missing) or, when anything it was trained from differs, retrained from zero; the
+log says which and why. A checkpoint of another run (other settings, another encoder or other stage-1
+weights, by content hash) is set aside into ``stale-<time>/`` and the stage starts fresh.
 
 CLI: ``python -m vtao_lib.rl.curriculum --config CFG --variant NAME --seed S --stage {1,2} --out DIR
 [--encoder PATH] [--init STAGE1_ZIP]``.
@@ -54,15 +57,16 @@ from vtao_lib.rl.encoder_features import EncoderFeatures
 from vtao_lib.rl.iteration_log import IterationLog, keep_iterations
 from vtao_lib.rl.learners import load_learner, make_learner, make_normaliser, make_vec_env
 from vtao_lib.rl.policies import open_encoder, policy_spec
+from vtao_lib.rl.resume_snapshot import restore, snapshot_path
 from vtao_lib.rl.stage_checkpoint import (
     CHECKPOINTS,
     STATE,
     PeriodicCheckpoint,
     load_normaliser,
     normaliser_path,
+    publish,
     read_state,
     save_checkpoint,
-    save_model,
     write_json,
 )
 from vtao_lib.rl.task_design import critic_keys, observation_keys, stage_design
@@ -181,15 +185,24 @@ def train_stage(
     }  # fmt: skip
     state = resumable_state(read_state(directory), identity, iterations, directory, log)
     done = 0 if state is None else state["iterations"]
-    if done == iterations and final.exists():
-        log(f"{name} stage {stage}: {directory} already holds all {iterations} iterations")
+    if done == iterations:
+        restored = publish(directory / state["checkpoint"], final, missing_only=True)
+        log(
+            f"{name} stage {stage}: up to date, not retrained: {directory} holds all {iterations} iterations "
+            "of a run with these settings, encoder and start weights (by content)"
+            + (
+                f"; restored {', '.join(p.name for p in restored)} from its last checkpoint"
+                if restored
+                else ""
+            )
+        )
         if stage == last_stage(cfg) and not (out / METADATA).exists():
             write_metadata(cfg, name, seed, out, encoder_path)
         return final
 
     if cfg.rl.threads:
         torch.set_num_threads(cfg.rl.threads)
-    reset_outputs(out, directory, final, state, done)
+    reset_outputs(out, directory, state, done)
     iteration_steps = cfg.rl.n_steps * cfg.rl.n_envs
     checkpoint = None if state is None else directory / state["checkpoint"]
     venv = make_policy_env(cfg, name, stage, encoder, device, checkpoint or init_from)
@@ -199,8 +212,11 @@ def train_stage(
             if init_from is not None:  # a finished stage's policy and optimizer
                 model.set_parameters(str(init_from), exact_match=True, device=device)
         else:
-            log(f"{name} stage {stage}: resuming {checkpoint} after iteration {done} of {iterations}")
-            model = load_learner(checkpoint, cfg.rl, venv, device, directory / TENSORBOARD)
+            log(
+                f"{name} stage {stage}: resuming {checkpoint} after iteration {done} of {iterations} (an "
+                "unfinished run with these settings and inputs), its envs replayed to where they were"
+            )
+            model = load_learner(checkpoint, cfg.rl, venv, device, directory / TENSORBOARD, continues=True)
         previous = state or {"seconds": 0.0, "window": [], "episodes": 0, "init_from": init_from}
         stats = IterationLog(
             directory / PROGRESS, stage, iteration_steps, cfg.rl.success_window, previous["window"],
@@ -222,14 +238,15 @@ def train_stage(
         checkpoints = PeriodicCheckpoint(
             directory, cfg.rl.checkpoint_every, iteration_steps, state_after, done
         )
+        if checkpoint is not None:
+            restore(model, checkpoint)  # envs, counters, RNG states: the last step before learn
         model.learn(
             iterations * iteration_steps - model.num_timesteps,
             callback=CallbackList([stats, checkpoints]),
             reset_num_timesteps=state is None,
             tb_log_name=f"stage{stage}",
         )
-        save_checkpoint(model, directory, state_after(iterations))
-        save_model(model, final)
+        publish(save_checkpoint(model, directory, state_after(iterations)), final)
     finally:
         venv.close()
     if stage == last_stage(cfg):
@@ -237,11 +254,10 @@ def train_stage(
     return final
 
 
-def reset_outputs(out: Path, directory: Path, final: Path, state: dict | None, done: int) -> None:
-    """Mark the run unfinished and drop the outputs that the checkpoint resumed from does not cover."""
+def reset_outputs(out: Path, directory: Path, state: dict | None, done: int) -> None:
+    """Mark the run unfinished and drop the rows and logs that the checkpoint resumed from does not cover
+    (a final zip of a smaller budget stays until the new one replaces it)."""
     (out / METADATA).unlink(missing_ok=True)
-    final.unlink(missing_ok=True)
-    normaliser_path(final).unlink(missing_ok=True)
     directory.mkdir(parents=True, exist_ok=True)
     if state is None:  # leftovers of a run interrupted before its first checkpoint
         (directory / PROGRESS).unlink(missing_ok=True)
@@ -261,6 +277,10 @@ def resumable_state(
     differ = differences(state, identity)
     if state["iterations"] > iterations:
         differ.append(f"iteration budget ({state['iterations']} done, {iterations} asked)")
+    if not (directory / state["checkpoint"]).is_file():
+        differ.append(f"checkpoint ({state['checkpoint']} is missing)")
+    elif state["iterations"] < iterations and not snapshot_path(directory / state["checkpoint"]).exists():
+        differ.append("checkpoint format (no resume snapshot: an exact resume is impossible)")
     if not differ:
         return state
     log(f"{directory} holds a run with another {', '.join(differ)}; starting fresh")

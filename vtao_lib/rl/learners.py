@@ -11,6 +11,7 @@ limit), with a method's features extractor.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,7 +21,9 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from vtao_lib.config import Config, LearnabilityConfig, RLConfig
+from vtao_lib.jobs.parent_death import exit_with_parent
 from vtao_lib.rl.asymmetric import AsymmetricActorCriticPolicy, AsymmetricSACPolicy
+from vtao_lib.rl.env_replay import EpisodeRecorder
 from vtao_lib.rl.learner_inputs import normalised_keys
 from vtao_lib.rl.ppo_settings import ppo_settings
 from vtao_lib.sim.env import BimanualBottleCapEnv
@@ -39,17 +42,23 @@ def make_vec_env(
     training_signal: bool = False,
     design: EnvDesign | None = None,
 ) -> VecEnv:
-    """``n_envs`` stage envs observing ``obs_keys`` (forked workers when more than one), each through
-    ``design`` if given. With ``seed``, worker k's first reset uses ``seed + k`` and the vector env is
-    seeded; without it the learner seeds them (SB3 seeds its env with its own seed). ``training_signal``
-    turns on the config's honesty-aware training (``env.training_signal``) in every worker."""
+    """``n_envs`` stage envs observing ``obs_keys`` (forked workers, which end with their parent:
+    ``jobs.parent_death``, when more than one), each through ``design`` if given, each recording its
+    episode (``env_replay``: a resume replays it). With ``seed``, worker k's first reset uses ``seed + k``
+    and the vector env is seeded; without it the learner seeds them (SB3 seeds its env with its own seed).
+    ``training_signal`` turns on the config's honesty-aware training (``env.training_signal``) in every
+    worker."""
+
+    parent = os.getpid()
 
     def factory(rank: int) -> Callable[[], gym.Env]:
         def make() -> gym.Env:
+            if n_envs > 1:  # a forked worker: it ends with the trainer, however that ends
+                exit_with_parent(parent)
             env = BimanualBottleCapEnv(
                 stage=stage, bottles=bottles, obs_keys=obs_keys, config=cfg, training_signal=training_signal
             )
-            env = design(env) if design is not None else env
+            env = EpisodeRecorder(design(env) if design is not None else env)
             if seed is not None:
                 env.reset(seed=seed + rank)
             return env
@@ -109,11 +118,16 @@ def load_learner(
     env: VecEnv | None = None,
     device="cpu",
     tensorboard: Path | None = None,
+    continues: bool = False,
 ) -> BaseAlgorithm:
     """A saved learner of the section's kind; its policy class is the section's, not the one pickled in the
-    zip (which names the module it lived in when saved: checkpoints outlive a move of the code)."""
+    zip (which names the module it lived in when saved: checkpoints outlive a move of the code).
+    ``continues``: keep the zip's last observation, so training goes on without resetting ``env`` (which
+    must then be put back where it was: ``resume_snapshot.restore``)."""
     algorithm, asymmetric, _ = _design(section)
     algo, policy = (SAC, AsymmetricSACPolicy) if algorithm == "sac" else (PPO, AsymmetricActorCriticPolicy)
     custom = {"policy_class": policy} if asymmetric else None
     board = {"tensorboard_log": str(tensorboard)} if tensorboard is not None else {}
-    return algo.load(str(path), env=env, device=device, custom_objects=custom, **board)
+    return algo.load(
+        str(path), env=env, device=device, custom_objects=custom, force_reset=not continues, **board
+    )

@@ -2,10 +2,12 @@
 
 A checkpoint is written in atomic steps: the normaliser beside the zip when the learner's env has one
 (``rl.normalise``: ``<zip stem>.normaliser.pkl``, :func:`normaliser_path`), the PPO zip under
-``checkpoints/``, then ``state.json`` naming it (the commit point: the files it names always exist), then
-older ones are removed. A stage is resumed by loading the zip ``state.json`` names (and its normaliser);
-the state also carries the episode window of the training-success moving average, so the curve continues
-where it stopped.
+``checkpoints/``, its resume snapshot (``<zip stem>.resume.pkl``: RNG states, the envs' episodes;
+``resume_snapshot``), then ``state.json`` naming it (the commit point: the files it names always exist),
+then older ones are removed. A stage is resumed by loading the zip ``state.json`` names (and its
+normaliser) and restoring its snapshot; the state also carries the episode window of the training-success
+moving average, so the curve continues where it stopped. A stage's final files are copies of its last
+checkpoint's (:func:`publish`), so a deleted final is restored from it, the same bytes.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import json
 import math
 import pickle
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,7 +23,8 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from vtao_lib.atomic import write_atomic
+from vtao_lib.atomic import replacing, write_atomic
+from vtao_lib.rl.resume_snapshot import save_snapshot, snapshot_path
 
 STATE = "state.json"
 CHECKPOINTS = "checkpoints"
@@ -82,12 +86,26 @@ def save_checkpoint(model: PPO, stage_dir: Path, state: dict) -> Path:
     """Checkpoint ``model`` after ``state["iterations"]`` iterations; returns the zip's path."""
     name = f"{CHECKPOINTS}/iteration_{state['iterations']:05d}.zip"
     path = save_model(model, stage_dir / name)
+    save_snapshot(model, path)
     write_json(stage_dir / STATE, {**state, "checkpoint": name})
-    keep = {path, normaliser_path(path)}
+    keep = {path, normaliser_path(path), snapshot_path(path)}
     for old in (stage_dir / CHECKPOINTS).glob("iteration_*"):
         if old not in keep:
             old.unlink()
     return path
+
+
+def publish(checkpoint: Path, final: Path, missing_only: bool = False) -> list[Path]:
+    """Copy the checkpoint zip (and its normaliser) onto ``final`` (``missing_only``: those missing), each
+    atomically, the normaliser first, so a final zip always has its own. Returns the paths written."""
+    pairs = [(normaliser_path(checkpoint), normaliser_path(final)), (checkpoint, final)]
+    written = []
+    for source, target in pairs:
+        if source.exists() and not (missing_only and target.exists()):
+            with replacing(target) as tmp:
+                shutil.copyfile(source, tmp)
+            written.append(target)
+    return written
 
 
 class PeriodicCheckpoint(BaseCallback):
