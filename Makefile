@@ -26,10 +26,10 @@ $(STAMP): environment.lock pyproject.toml
 	touch $(STAMP)
 
 reproduce: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG) || $(call lock_hint,$(CONFIG))
+	$(BIN)/snakemake --cores $(CORES) --rerun-incomplete --configfile $(CONFIG) || $(call lock_hint,$(CONFIG))
 
 smoke: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml || $(call lock_hint,config/smoke.yaml)
+	$(BIN)/snakemake --cores $(CORES) --rerun-incomplete --configfile config/smoke.yaml || $(call lock_hint,config/smoke.yaml)
 
 unlock: $(STAMP)   # snakemake --unlock, refused (naming them) while processes of a run in this folder live
 	$(BIN)/python -m vtao_lib.jobs.survivors

@@ -17,7 +17,15 @@ include: "workflow/rules/common.smk"
 
 
 rule all:
+    # Every job's outputs, the intermediate ones too: Snakemake would not rebuild a missing intermediate
+    # output (vtao.h5, an encoder) whose consumers are up to date; the run does.
     input:
+        expand(f"{ART}/raw/shard_{{shard}}.json", shard=SHARDS),
+        expand(f"{ART}/dataset/shards/shard_{{shard}}.h5", shard=SHARDS),
+        DATASET,
+        expand(f"{ART}/pretrain/{{variant}}/{{name}}", variant=PRETRAINED, name=("encoder.pt", "metadata.json")),
+        [expand(path, method=RL_METHODS, seed=SEEDS) for s in range(1, LAST_STAGE + 1) for path in stage_files(s).values()],
+        expand(f"{RESULTS}/eval/{{method}}/{{seed}}.{{ext}}", method=RL_METHODS, seed=SEEDS, ext=("csv", "json")),
         f"{RESULTS}/figures/bottles.png",
         f"{RESULTS}/figures/scene.png",
         f"{RESULTS}/notebooks/00_task_{PROFILE}.ipynb",

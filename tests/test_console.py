@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 from vtao_lib.jobs import console
+from vtao_lib.jobs.failure_mark import read_mark
 
 # What papermill leaves in a log when a cell fails (colour codes included), after a progress bar.
 PAPERMILL_LOG = (
@@ -36,7 +37,10 @@ def test_the_error_line_of_a_failed_notebook(tmp_path):
     assert run.stderr.splitlines() == [
         f"[dataset_report_smoke] failed (exit 1); {log} ends:",
         "    DatasetSchemaError: vtao.h5: demo_0/rgb: cannot be read: its checksum fails",
+        f"[dataset_report_smoke] its previous outputs stay (Snakemake restores them); the next run reruns it "
+        f"({tmp_path / 'failed' / log.name})",
     ]
+    assert read_mark(log).startswith("failed at ") and "(exit 1," in read_mark(log)
 
 
 def test_without_an_exception_the_last_lines_are_shown():

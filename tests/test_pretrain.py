@@ -67,7 +67,11 @@ def test_resume_ends_where_an_uninterrupted_run_does(dataset, straight, tmp_path
     ours, theirs = (pd.read_csv(d / LOSSES) for d in (tmp_path, straight))
     pd.testing.assert_frame_equal(ours[LOSS_COLUMNS], theirs[LOSS_COLUMNS])  # timings differ
     pretrain(tiny_config(epochs=2), "VTAO", dataset, tmp_path, log=logs.append)
-    assert "already holds all 2 epochs" in logs[-1]
+    assert "up to date, not retrained" in logs[-1] and "all 2 epochs" in logs[-1]
+    encoder = (tmp_path / ENCODER).read_bytes()
+    (tmp_path / ENCODER).unlink()  # a finished run's encoder deleted: written again from its checkpoint
+    pretrain(tiny_config(epochs=2), "VTAO", dataset, tmp_path, log=logs.append)
+    assert "its encoder written again" in logs[-1] and (tmp_path / ENCODER).read_bytes() == encoder
 
 
 def test_losses_csv_has_a_finite_train_and_valid_row_per_epoch(straight):

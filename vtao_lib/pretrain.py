@@ -237,9 +237,15 @@ def pretrain(
         raise FileNotFoundError(f"{dataset_path}: no such dataset file")
     inputs = input_digests({"dataset": dataset_path})
     state = resumable_checkpoint(out, cfg, variant, inputs, log)
-    if state is not None and state["epoch"] == epochs and (out / METADATA).exists():
-        log(f"{variant.name}: {out} already holds all {epochs} epochs")
+    finished = state is not None and state["epoch"] == epochs
+    if finished and (out / METADATA).exists() and (out / ENCODER).exists():
+        log(f"{variant.name}: up to date, not retrained: {out} holds all {epochs} epochs of this run")
         return out / ENCODER
+    if finished:
+        log(
+            f"{variant.name}: {out} holds all {epochs} epochs of this run; "
+            "its encoder written again from them"
+        )
     (out / METADATA).unlink(missing_ok=True)  # an extended run is unfinished again
     if cfg.pretrain.threads:
         torch.set_num_threads(cfg.pretrain.threads)
@@ -273,7 +279,8 @@ def _train(
         history = []
     else:
         statistics, history = state["statistics"], state["history"]
-        log(f"{variant.name}: resuming {out / CHECKPOINT} after epoch {state['epoch']} of {epochs}")
+        if state["epoch"] < epochs:
+            log(f"{variant.name}: resuming {out / CHECKPOINT} after epoch {state['epoch']} of {epochs}")
     image_size = cfg.dataset.processing.image_size
     with torch.random.fork_rng(devices=[]):  # the initial weights depend on cfg.seed only
         torch.manual_seed(cfg.seed)

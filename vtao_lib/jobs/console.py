@@ -1,6 +1,7 @@
 """The line a workflow job prints on the console when it ends, read from its log: on success the log's
 last line, on failure the error the log ends with (the exception line and what follows it, else the last
-lines), so the console says what failed and not only which log to read.
+lines), so the console says what failed and not only which log to read. A failure also writes the job's
+failure mark (``failure_mark``), so the next run reruns it, and says so.
 
     python -m vtao_lib.jobs.console ok LOG
     python -m vtao_lib.jobs.console failed LOG EXIT_STATUS
@@ -12,6 +13,8 @@ import argparse
 import re
 import sys
 from pathlib import Path
+
+from vtao_lib.jobs.failure_mark import write_mark
 
 TAIL_BYTES = 64 * 1024  # the end of the log that is read
 CONTEXT = 3  # lines shown after an exception line, or at the end of a log without one
@@ -51,8 +54,13 @@ def main(argv: list[str] | None = None) -> None:
         print(f"[{args.log.stem}] {lines[-1] if lines else '(empty log)'}", flush=True)
         return
     shown = error_lines(lines) or ["(empty log)"]
+    mark = write_mark(args.log, args.status)
     head = f"[{args.log.stem}] failed (exit {args.status}); {args.log} ends:"
-    print(head, *(f"    {line}" for line in shown), sep="\n", file=sys.stderr, flush=True)
+    tail = (
+        f"[{args.log.stem}] its previous outputs stay (Snakemake restores them); "
+        f"the next run reruns it ({mark})"
+    )
+    print(head, *(f"    {line}" for line in shown), tail, sep="\n", file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ import yaml
 from vtao_lib.config import ConfigError, coerce_strings, config_from_dict, merge_profiles, read_profile, to_dict
 from vtao_lib.data.verify import WORKFLOW_COMMAND
 from vtao_lib.experiments import TABLE1_METHODS, TABLE2_METHODS, get_variant, pretrain_source
+from vtao_lib.jobs.failure_mark import read_mark
 from vtao_lib.jobs.processes import watch_run
 
 PYTHON = sys.executable
@@ -105,6 +106,28 @@ onstart:
     write_resolved_config()
     os.environ[WORKFLOW_COMMAND] = workflow_command()
     watch_run()  # the jobs stop with this process, whatever stops it (vtao_lib.jobs.processes)
+
+
+def replaced(outputs):
+    """Outputs a job replaces in place (Snakemake's ``update`` flag): Snakemake neither deletes them before
+    the job runs nor after it fails (it restores the previous ones), so a failed job leaves the last good
+    outputs where they were (the jobs' writers replace each file atomically, ``vtao_lib/atomic.py``)."""
+    if isinstance(outputs, dict):
+        return {key: replaced(value) for key, value in outputs.items()}
+    if isinstance(outputs, list):
+        return [update(path) for path in outputs]
+    return update(outputs)
+
+
+def failure_mark(rule):
+    """A param that changes each time a job of ``rule`` fails (``vtao_lib.jobs.failure_mark``, kept beside
+    the job's log): the restored outputs of a failed job look done, and this makes the next run rerun it."""
+
+    def mark(wildcards):
+        log = str(getattr(rules, rule).log[0]).format(**dict(wildcards.items()))
+        return read_mark(log)
+
+    return mark
 
 
 def with_summary(command):

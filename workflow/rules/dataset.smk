@@ -4,8 +4,9 @@
 rule capture:
     """One shard of the synthetic human capture (raw streams per trajectory); resumes per trajectory."""
     output:
-        manifest=f"{ART}/raw/shard_{{shard}}.json",
+        manifest=replaced(f"{ART}/raw/shard_{{shard}}.json"),
     params:
+        failed=failure_mark("capture"),
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "dataset.capture"),
@@ -30,8 +31,9 @@ rule process:
     input:
         manifest=f"{ART}/raw/shard_{{shard}}.json",
     output:
-        shard=f"{ART}/dataset/shards/shard_{{shard}}.h5",
+        shard=replaced(f"{ART}/dataset/shards/shard_{{shard}}.h5"),
     params:
+        failed=failure_mark("process"),
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("dataset.processing"),
@@ -55,8 +57,9 @@ rule dataset:
     input:
         shards=expand(f"{ART}/dataset/shards/shard_{{shard}}.h5", shard=SHARDS),
     output:
-        DATASET,
+        replaced(DATASET),
     params:
+        failed=failure_mark("dataset"),
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "dataset.processing.validation_fraction"),
@@ -87,9 +90,10 @@ rule dataset_report:
         dataset=DATASET,
         manifests=expand(f"{ART}/raw/shard_{{shard}}.json", shard=SHARDS),
     output:
-        nb=f"{RESULTS}/notebooks/01_dataset_{PROFILE}.ipynb",
-        figures=DATASET_FIGURES,
+        nb=replaced(f"{RESULTS}/notebooks/01_dataset_{PROFILE}.ipynb"),
+        figures=replaced(DATASET_FIGURES),
     params:
+        failed=failure_mark("dataset_report"),
         figures_dir=lambda wc, output: str(Path(output.figures[0]).parent),
         papermill=PAPERMILL,
         python=PYTHON,

@@ -7,9 +7,10 @@ rule evaluate:
         encoder=lambda wc: encoder_of(wc.method),
         **stage_files(CFG.evaluation.stage),
     output:
-        csv=f"{RESULTS}/eval/{{method}}/{{seed}}.csv",
-        run=f"{RESULTS}/eval/{{method}}/{{seed}}.json",
+        csv=replaced(f"{RESULTS}/eval/{{method}}/{{seed}}.csv"),
+        run=replaced(f"{RESULTS}/eval/{{method}}/{{seed}}.json"),
     params:
+        failed=failure_mark("evaluate"),
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "env", "bottles", "evaluation"),

@@ -6,9 +6,10 @@ rule pretrain:
     input:
         dataset=DATASET,
     output:
-        encoder=f"{ART}/pretrain/{{variant}}/encoder.pt",
-        metadata=f"{ART}/pretrain/{{variant}}/metadata.json",
+        encoder=replaced(f"{ART}/pretrain/{{variant}}/encoder.pt"),
+        metadata=replaced(f"{ART}/pretrain/{{variant}}/metadata.json"),
     params:
+        failed=failure_mark("pretrain"),
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "device", "pretrain", "dataset.processing.image_size"),
@@ -42,9 +43,10 @@ for _variant in PRETRAINED:
             dataset=DATASET,
             metadata=f"{ART}/pretrain/{_variant}/metadata.json",
         output:
-            nb=f"{RESULTS}/notebooks/02_pretrain_{_variant}_{PROFILE}.ipynb",
-            figures=pretrain_figures(_variant),
+            nb=replaced(f"{RESULTS}/notebooks/02_pretrain_{_variant}_{PROFILE}.ipynb"),
+            figures=replaced(pretrain_figures(_variant)),
         params:
+            failed=failure_mark(f"pretrain_report_{_variant}"),
             papermill=PAPERMILL,
             python=PYTHON,
             config=RESOLVED,

@@ -9,11 +9,12 @@ rule report:
         curves=expand(f"{RL_DIR}/{{method}}/{{seed}}/stage{LAST_STAGE}/stage{LAST_STAGE}_final.zip", method=RL_METHODS, seed=SEEDS),
         pretrain=[f for v in PRETRAINED for f in pretrain_figures(v)],
     output:
-        nb=f"{RESULTS}/notebooks/05_report_{PROFILE}.ipynb",
-        html=f"{RESULTS}/notebooks/05_report_{PROFILE}.html",
-        main=f"{RESULTS}/tables/main.md",
-        ablation=f"{RESULTS}/tables/ablation.md",
+        nb=replaced(f"{RESULTS}/notebooks/05_report_{PROFILE}.ipynb"),
+        html=replaced(f"{RESULTS}/notebooks/05_report_{PROFILE}.html"),
+        main=replaced(f"{RESULTS}/tables/main.md"),
+        ablation=replaced(f"{RESULTS}/tables/ablation.md"),
     params:
+        failed=failure_mark("report"),
         figures_dir=lambda wc, output: str(Path(output.nb).parents[1] / "figures"),  # the report's own PNGs
         eval_dir=lambda wc, input: str(Path(input.evals[0]).parents[1]),
         tables=lambda wc, output: str(Path(output.main).parent),

@@ -6,8 +6,9 @@ rule rl_stage1:
     input:
         encoder=lambda wc: encoder_of(wc.method),
     output:
-        **stage_files(1),
+        **replaced(stage_files(1)),
     params:
+        failed=failure_mark("rl_stage1"),
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "env", "bottles", "rl"),
@@ -37,8 +38,9 @@ rule rl_stage2:
         encoder=lambda wc: encoder_of(wc.method),
         **stage_files(1, prefix="init_"),
     output:
-        **stage_files(2),
+        **replaced(stage_files(2)),
     params:
+        failed=failure_mark("rl_stage2"),
         python=PYTHON,
         config=RESOLVED,
         settings=fingerprint("seed", "env", "bottles", "rl"),
@@ -70,9 +72,10 @@ rule rl_report:
         encoder=lambda wc: encoder_of(wc.method),
         **stage_files(LAST_STAGE),
     output:
-        nb=f"{RESULTS}/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb",
-        curves=f"{RESULTS}/figures/rl_{{method}}_{{seed}}_curves.png",
+        nb=replaced(f"{RESULTS}/notebooks/03_rl_{{method}}_{{seed}}_{PROFILE}.ipynb"),
+        curves=replaced(f"{RESULTS}/figures/rl_{{method}}_{{seed}}_curves.png"),
     params:
+        failed=failure_mark("rl_report"),
         figures_dir=lambda wc, output: str(Path(output.curves).parent),
         papermill=PAPERMILL,
         python=PYTHON,

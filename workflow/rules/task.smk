@@ -6,12 +6,13 @@ rule task:
     input:
         nb=BASE / "notebooks/00_task.ipynb",
     output:
-        nb=f"{RESULTS}/notebooks/00_task_{PROFILE}.ipynb",
-        bottles=f"{RESULTS}/figures/bottles.png",
-        scene=f"{RESULTS}/figures/scene.png",
-        ego=f"{RESULTS}/figures/ego_views.png",
-        rewards=f"{RESULTS}/figures/task_rewards.png",
+        nb=replaced(f"{RESULTS}/notebooks/00_task_{PROFILE}.ipynb"),
+        bottles=replaced(f"{RESULTS}/figures/bottles.png"),
+        scene=replaced(f"{RESULTS}/figures/scene.png"),
+        ego=replaced(f"{RESULTS}/figures/ego_views.png"),
+        rewards=replaced(f"{RESULTS}/figures/task_rewards.png"),
     params:
+        failed=failure_mark("task"),
         figures_dir=lambda wc, output: str(Path(output.bottles).parent),
         papermill=PAPERMILL,
         python=PYTHON,
