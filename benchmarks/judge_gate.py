@@ -32,10 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np
 from bench_common import emit_json, stdout_for_json_only, verdict, write_text
 from gait_protocol import gait_episodes
-from replay import load_policy, recorded_stage
 
 from vtao_lib.config import load_config, with_substeps_scaled
 from vtao_lib.sim.honesty import GATE_CHECKS, GATE_QUANTITIES
+from vtao_lib.study.committed import load_study_policy, recorded_stage
 from vtao_lib.study.learners import EVAL_SEED, run_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,7 +66,7 @@ def scripted_set(name: str) -> list[dict]:
 
 def policy_set(name: str, condition: str) -> list[dict]:
     folder = POLICIES[name]
-    model, norm, cfg, inputs = load_policy(folder, None)
+    model, norm, cfg, inputs = load_study_policy(folder, None)
     stage = recorded_stage(folder)
     bottles, first = list(cfg.bottles.seen), EVAL_SEED
     if condition == "unseen":

@@ -32,10 +32,10 @@ import numpy as np  # noqa: E402
 from bench_common import emit_json, stdout_for_json_only, verdict  # noqa: E402
 from gait_protocol import gait_episodes  # noqa: E402
 from judge_gate import POLICIES, ROOT, judged  # noqa: E402
-from replay import load_policy, recorded_stage  # noqa: E402
 
 from vtao_lib.config import Config, load_config  # noqa: E402
 from vtao_lib.sim.env import BimanualBottleCapEnv  # noqa: E402
+from vtao_lib.study.committed import load_study_policy, recorded_stage  # noqa: E402
 from vtao_lib.study.learners import EVAL_SEED, run_episodes  # noqa: E402
 
 SCRIPTED = {
@@ -88,7 +88,7 @@ def probe(settings: dict, random_steps: int) -> dict:
     for name, profile in SCRIPTED.items():
         cfg = with_settings(load_config(str(ROOT / profile)), settings)
         out[name] = judged(gait_episodes(cfg, 1, summary_keys=None), per_episode=False)
-    model, norm, cfg, inputs = load_policy(POLICIES["pinch_stage1"], None)
+    model, norm, cfg, inputs = load_study_policy(POLICIES["pinch_stage1"], None)
     cfg = with_settings(cfg, settings)
     resets = [(EVAL_SEED + 100 * b, {"bottle": b}) for b in cfg.bottles.seen]
     stage = recorded_stage(POLICIES["pinch_stage1"])

@@ -19,24 +19,8 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from vtao_lib.figures.rl import rollout_strip
-from vtao_lib.provenance import provenance, require_commit
-from vtao_lib.rl.replay import episode_line
-from vtao_lib.study.committed import load_study_policy, recorded_stage, replay
-from vtao_lib.study.learners import (
-    EVAL_SEED,
-    rollout_frames,
-)
-
-
-def load_policy(path: Path, config: str | None, encoder: Path | None = None):
-    """(model, normaliser, config, learner inputs) of a study run folder or of a model zip in one."""
-    try:
-        return load_study_policy(path, config, encoder)
-    except (ValueError, FileNotFoundError) as err:
-        raise SystemExit(f"replay: {err}") from err
+from vtao_lib.figures.replay import replay_study_run
+from vtao_lib.provenance import require_commit
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,17 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         require_commit("benchmarks/replay.py")
     if args.episodes < 1:
         parser.error(f"--episodes: expected a positive number, got {args.episodes}")
-    model, norm, cfg, inputs = load_policy(args.policy, args.config, args.encoder)
-    stage = args.stage or recorded_stage(args.policy)
-    summaries = replay(model, norm, cfg, stage, args.episodes, inputs)
-    for s in summaries:
-        print(episode_line(s))
-    honest, raw = (np.mean([s[key] for s in summaries]) for key in ("honest_success", "success"))
-    print(f"{len(summaries)} episodes: {honest:.0%} honest, {raw:.0%} raw")
-    if args.strip is not None:
-        frames = rollout_frames(model, norm, cfg, stage, 8, EVAL_SEED, inputs)
-        print(f"frames: {rollout_strip(frames, args.strip, provenance(cfg, 'benchmarks/replay.py'))}")
-    return 0
+    return replay_study_run(args)  # the library's replay of a study run: the same lines and strip
 
 
 if __name__ == "__main__":

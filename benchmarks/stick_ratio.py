@@ -21,9 +21,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_common import emit_json, stdout_for_json_only, verdict  # noqa: E402
 from gait_protocol import gait_episodes  # noqa: E402
 from judge_gate import POLICIES, ROOT  # noqa: E402
-from replay import load_policy, recorded_stage  # noqa: E402
 
 from vtao_lib.config import Config, load_config  # noqa: E402
+from vtao_lib.study.committed import load_study_policy, recorded_stage  # noqa: E402
 from vtao_lib.study.learners import EVAL_SEED, run_episodes  # noqa: E402
 
 RATIOS = (0.1, 0.25, 0.5)
@@ -47,7 +47,7 @@ def stick_shares(ratio: float) -> dict[str, list[float]]:
         cfg = dataclasses.replace(cfg, bottles=dataclasses.replace(cfg.bottles, seen=list(BOTTLES)))
         out[name] = [round(e["stick_fraction"], 3) for e in gait_episodes(cfg, 1, summary_keys=None)]
     for name in LEARNED:
-        model, norm, cfg, inputs = load_policy(POLICIES[name], None)
+        model, norm, cfg, inputs = load_study_policy(POLICIES[name], None)
         resets = [(EVAL_SEED + 100 * b, {"bottle": b}) for b in BOTTLES]
         stage, cfg = recorded_stage(POLICIES[name]), with_ratio(cfg, ratio)
         episodes = run_episodes(model, norm, cfg, stage, list(cfg.bottles.seen), resets, inputs)

@@ -34,11 +34,11 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from bench_common import emit_json, stdout_for_json_only, verdict  # noqa: E402
 from judge_gate import POLICIES, ROOT  # noqa: E402
-from replay import load_policy  # noqa: E402
 
 from vtao_lib.config import load_config  # noqa: E402
 from vtao_lib.sim.env import BimanualBottleCapEnv  # noqa: E402
 from vtao_lib.sim.pinch_gait import scripted_actions  # noqa: E402
+from vtao_lib.study.committed import load_study_policy  # noqa: E402
 from vtao_lib.study.learners import EVAL_SEED, learner_env, policy_action  # noqa: E402
 
 JOINT_EVENT = 8.0  # rad/s: twice the motors' 4 rad/s
@@ -146,7 +146,7 @@ class Forensics:
 
 
 def policy_episodes(episodes: int) -> list[Forensics]:
-    model, norm, cfg, inputs = load_policy(POLICIES["pinch_stage1"], None)
+    model, norm, cfg, inputs = load_study_policy(POLICIES["pinch_stage1"], None)
     env = learner_env(cfg, 1, list(cfg.bottles.seen), inputs=inputs)
     out = []
     try:

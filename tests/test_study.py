@@ -235,11 +235,10 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
         assert own["identity"]["stage1_sha256"] == state2["identity"]["stage1_sha256"]
         assert (tmp_path / "runs" / "borrower" / "0" / "stage2" / "evals.csv").exists()
         assert not (tmp_path / "ckpt" / "borrower" / "0" / "model.zip").exists()
-        sys.path.insert(0, str(ROOT / "benchmarks"))
-        import replay  # replays a run in the stage it was trained in
+        from vtao_lib.study.committed import recorded_stage  # replays a run in the stage it was trained in
 
-        assert replay.recorded_stage(tmp_path / "ckpt" / "borrower" / "0" / "stage2") == 2
-        assert replay.recorded_stage(tmp_path / "ckpt" / config.stem / "0" / "model.zip") == 1
+        assert recorded_stage(tmp_path / "ckpt" / "borrower" / "0" / "stage2") == 2
+        assert recorded_stage(tmp_path / "ckpt" / config.stem / "0" / "model.zip") == 1
     # The same arm with another setting refuses to overwrite the record of the first.
     config.write_text(config.read_text().replace("eval_every: 64", "eval_every: 96"))
     before = (run_dir / "evals.csv").read_bytes()
@@ -325,16 +324,15 @@ def test_a_paper_method_trains_on_an_arms_design_as_its_own_arm(tmp_path):
     assert set(model.observation_space.spaces) == keys
     # Replayed from its folder with a state.json written before env.right_pregrasp existed: the setting
     # takes the default profile's value, and the method's inputs come from the identity.
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import replay
+    from vtao_lib.study.committed import load_study_policy, replay
 
     folder = tmp_path / "ckpt" / arm / "0"
     older = json.loads((folder / "state.json").read_text())
     del older["identity"]["config"]["env"]["right_pregrasp"]
     (folder / "state.json").write_text(json.dumps(older))
-    model, norm, cfg, inputs = replay.load_policy(folder, None)
+    model, norm, cfg, inputs = load_study_policy(folder, None)
     assert cfg.env.right_pregrasp == "fingertips" and inputs.variant == "Base+Obj"
-    (episode,) = replay.replay(model, norm, cfg, 1, 1, inputs)
+    (episode,) = replay(model, norm, cfg, 1, 1, inputs)
     assert episode["bottle"] == 0 and episode["steps"] == 8
     base = [sys.executable, str(ROOT / "benchmarks" / "study.py"), "--config", str(config), "--steps", "70"]
     base += ["--out", str(tmp_path / "runs"), "--artifacts", str(tmp_path / "ckpt")]

@@ -42,6 +42,7 @@ from vtao_lib.sim.honesty import (
     breaks_honesty,
     gate_failures,
     guard_penalty,
+    honest_success,
     honest_success_v1,
 )
 from vtao_lib.sim.physics_bounds import NON_FINITE, describe, physics_breaches
@@ -245,7 +246,7 @@ class BimanualBottleCapEnv(gym.Env):
             "cap_angle": q.a_c,
             "cap_speed": q.v_c,
             "success": q.a_c > honesty.success_angle,
-            "honest_success": q.a_c > honesty.success_angle and not failures,  # honesty.honest_success
+            "honest_success": honest_success(q.a_c, ep, honesty),
             "honest_success_v1": honest_success_v1(
                 q.a_c,
                 ep,
