@@ -52,7 +52,8 @@ env:
     solver_iterations: 50
     noslip_iterations: 0
     contact_solref: [0.002, 1.0]   # stiff (2 timesteps); (0.004, 1) at 480 Hz let 6.1 mm through
-    contact_solimp: [0.95, 0.99, 0.001]
+    contact_solimp: [0.95, 0.99, 0.001]   # contacts without a hand, and the J0/J1 coupling
+    skin_solimp: [0.95, 0.99, 0.001]      # every hand contact; study arms grip_*: a pad's 4 mm (docs/task.md)
     torsional_friction: 0.005
     cap_friction_solref: [0.002, 1.0]   # stiff Coulomb friction: 0.03 N·m creeps the 0.05 N·m cap 0.007 rad/s
     cap_friction_solimp: [0.999, 0.9999, 0.001]  # (0.005, 1), (0.995, 0.999): 0.085 rad/s
@@ -111,6 +112,7 @@ env:
     break_min_rotation: 0.01   # rad per control step (0.15 rad/s at 15 Hz)
     guard_weight: 1.0          # penalty just inside the honesty limits (honesty.guard_penalty); 0: off
     guard_margin: 0.75         # starts at 15 N and 3.75 mm
+    gate: v1                   # v2: paid for the rotation sticking contacts turn, guarded at every gate-v2 limit
 
 bottles:
   seed: 2025

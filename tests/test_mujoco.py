@@ -18,6 +18,7 @@ from vtao_lib.config import ConfigError, config_from_dict, load_config, to_dict
 from vtao_lib.sim.camera import FAR, NEAR
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.mujoco.scene import MujocoScene
+from vtao_lib.sim.pinch_gait import scripted_actions
 from vtao_lib.sim.scripted import backend_gait
 from vtao_lib.study import BASE_PROFILE
 
@@ -397,5 +398,32 @@ def test_stage2_a_bottle_spun_about_its_axis_has_not_fallen(backend):
         _spin_bottle_hands_away(env, 1.2)
         _, _, terminated, _, info = env.step(np.zeros(46))
         assert not terminated and not info["bottle_fell"] and info["bottle_tilt"] < 0.01
+    finally:
+        env.close()
+
+
+def test_every_hand_contact_takes_the_skins_impedance_and_the_rest_stay_stiff():
+    """A soft skin (``skin_solimp``) is every contact's with a hand (hand-cap through the cap's priority,
+    hand-body and hand-table through ``solmix``, to 0.1 %); contacts without a hand and the J0/J1 coupling
+    keep ``contact_solimp``."""
+    skin, stiff = [0.5, 0.99, 0.004], [0.95, 0.99, 0.001]
+    cfg = load_config(BASE_PROFILE.parent / "pinch_wrap_mujoco.yaml")
+    mj = dataclasses.replace(cfg.env.mujoco, skin_solimp=skin, contact_solimp=stiff)
+    cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, mujoco=mj))
+    env = BimanualBottleCapEnv(stage=2, obs_keys=("joint_pos",), config=cfg)
+    try:
+        env.reset(seed=0, options={"bottle": 0})
+        actions = scripted_actions(env)
+        m, d = env.scene.m, env.scene.d
+        seen = {"hand": 0, "other": 0}
+        for t in range(6):
+            env.step(actions[t])
+            for c in d.contact[: d.ncon]:
+                hand = any(m.geom_contype[g] in (1, 2) for g in (c.geom1, c.geom2))
+                seen["hand" if hand else "other"] += 1
+                np.testing.assert_allclose(c.solimp[:3], skin if hand else stiff, atol=1e-3)
+        assert seen["hand"] > 0 and seen["other"] > 0  # the pinch and the wrap touch, the bottle stands
+        assert m.neq > 0
+        np.testing.assert_allclose(m.eq_solimp[:, :3], np.tile(stiff, (m.neq, 1)))
     finally:
         env.close()

@@ -15,6 +15,7 @@ import torch
 from vtao_lib.config import load_config
 from vtao_lib.sim.env import BimanualBottleCapEnv
 from vtao_lib.sim.honesty import HonestyTracker, breaks_honesty, guard_penalty
+from vtao_lib.sim.rewards import RewardInputs
 from vtao_lib.study import BASE_PROFILE
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,6 +74,59 @@ def test_guard_penalty_by_hand(step, penalty):
     cfg = load_config().env
     signal = dataclasses.replace(cfg.training_signal, guard_weight=2.0, guard_margin=0.75)
     assert guard_penalty(step, cfg.honesty, signal) == pytest.approx(penalty)
+
+
+@pytest.mark.parametrize(
+    ("peaks", "penalty"),
+    [
+        ({}, 0.0),
+        ({"peak_cap_contact_force": 34.4}, 0.0),  # inside 75 % of 46 N (34.5 N)
+        ({"peak_cap_contact_force": 40.25}, 0.5),  # half of the 34.5-46 N margin (11.5 N)
+        ({"peak_body_contact_force": 69.0}, 3.0),  # 34.5 N beyond the margin's start: three widths
+        ({"peak_hinge_speed": 30.0}, 1.0),  # the hinge limit: 22.5-30 rad/s is one width
+        ({"peak_hand_joint_speed": 8.75}, 0.5),  # 7.5-10 rad/s, half way
+        ({"max_hand_contact_force": 92.0, "max_bottle_tilt": 0.25, "max_bottle_shift": 0.0}, 2.0),
+        ({"max_bottle_shift": 0.02625}, 0.5),  # 2.25-3 cm, half way
+        ({"peak_cap_speed": 500.0}, 0.0),  # the cap's world speed is no gate check (its hinge speed is)
+    ],
+)
+def test_the_v2_guard_penalises_each_per_substep_limit_by_hand(peaks, penalty):
+    cfg = load_config().env
+    signal = dataclasses.replace(cfg.training_signal, guard_weight=1.0, guard_margin=0.75, gate="v2")
+    step = HonestyTracker(**peaks)
+    assert guard_penalty(step, cfg.honesty, signal) == pytest.approx(penalty)
+    # the v1 guard reads none of them: only the control-step link force and the penetration
+    assert guard_penalty(step, cfg.honesty, dataclasses.replace(signal, gate="v1")) == 0.0
+    both = HonestyTracker(**peaks, max_penetration=0.004375)  # half a width of the 3.75-5 mm margin
+    assert guard_penalty(both, cfg.honesty, signal) == pytest.approx(penalty + 0.5)
+
+
+@pytest.mark.parametrize(
+    ("gate", "explained_only", "training", "paid"),
+    [
+        ("v2", False, True, (0.4, 0.02 * 15)),  # the rotation sticking contacts turned, at 15 Hz
+        ("v2", True, True, (0.4, 0.02 * 15)),  # v2 pays the stuck rotation whatever pay_explained_only says
+        ("v1", True, True, (1.0, 0.05 * 15)),  # v1: the explained rotation
+        ("v1", False, True, (3.0, 2.0)),  # the paper's: the cap's angle and speed as measured
+        ("v2", False, False, (3.0, 2.0)),  # an evaluation env is paid what the paper pays
+    ],
+)
+def test_the_signal_pays_the_rotation_its_gate_names(gate, explained_only, training, paid):
+    """An episode that turned the cap 3 rad, 1 rad of it explained and 0.4 rad stuck, and a control step
+    that turned it 0.06 rad (0.05 explained, 0.02 stuck): which angle and speed the reward sees."""
+    cfg = load_config(ROOT / "config" / "study" / "honest_sac_mujoco.yaml")
+    signal = dataclasses.replace(cfg.env.training_signal, gate=gate, pay_explained_only=explained_only)
+    cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, training_signal=signal))
+    env = BimanualBottleCapEnv(stage=1, obs_keys=("joint_pos",), config=cfg, training_signal=training)
+    try:
+        env.episode = HonestyTracker(explained=1.0, unexplained=2.0, stuck=0.4)
+        step = HonestyTracker(explained=0.05, unexplained=0.01, stuck=0.02)
+        inputs = RewardInputs(0.1, 2, 3.0, 2.0, True, d_fz=0.0, d_h2t=0.0, d_o2i=0.0, d_qua=0.0)  # a_c, v_c
+        got = env._paid(inputs, step)
+        assert (got.a_c, got.v_c) == pytest.approx(paid)
+        assert (got.d_h2b, got.n_con) == (0.1, 2)  # nothing else is touched
+    finally:
+        env.close()
 
 
 def _spun_cap_step(training_signal: bool):
@@ -417,12 +471,18 @@ def test_study_summary_interpolates_seeds_evaluated_at_different_steps():
 
 def test_the_replay_command_plays_a_committed_study_policy_as_the_study_judged_it(capsys):
     """``python -m vtao_lib.figures.replay`` on the committed stage-1 pinch policy: its first episode
-    (bottle 0 at the study's first seed) is the one ``benchmarks/judge_gate.py`` judged and committed."""
+    (bottle 0 at the study's first seed) is the one the study's protocol plays (``run_episodes``, as
+    ``benchmarks/judge_gate.py`` judged it). Judged again here: the stroke is chaotic, and another CPU's
+    floating point takes it elsewhere (the committed gate_v2.json: 15.98 rad; an AMD EPYC here: 16.71)."""
     from vtao_lib.figures import replay as replay_command
+    from vtao_lib.study.committed import load_study_policy, recorded_stage
+    from vtao_lib.study.learners import EVAL_SEED, run_episodes
 
     root = Path(__file__).resolve().parents[1] / "results" / "benchmarks"
     policy = root / "learnability" / "pinch_guard_asym_explained_ppo_mujoco" / "2" / "policy"
-    judged = json.loads((root / "gate_v2.json").read_text())["sets"]["pinch_stage1:seen"]["per_episode"][0]
+    model, norm, cfg, inputs = load_study_policy(policy, None)
+    resets = [(EVAL_SEED, {"bottle": 0})]
+    judged = run_episodes(model, norm, cfg, recorded_stage(policy), cfg.bottles.seen, resets, inputs)[0]
     assert replay_command.main([str(policy), "--episodes", "1"]) == 0
     fields = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("bottle")).split()
     assert int(fields[1]) == judged["bottle"] == 0

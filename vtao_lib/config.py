@@ -85,7 +85,8 @@ class MujocoConfig:
     solver_iterations: int = _f(lo=1, hi=1000, doc="constraint solver iterations")
     noslip_iterations: int = _f(lo=0, hi=100, doc="no-slip solver iterations (0: off)")
     contact_solref: list = _f(doc="(timeconst s, dampratio) of hand-object contacts")
-    contact_solimp: list = _f(doc="(dmin, dmax, width m) impedance of hand-object contacts")
+    contact_solimp: list = _f(doc="(dmin, dmax, width m) of hand-free contacts and the J0/J1 coupling")
+    skin_solimp: list = _f(doc="(dmin, dmax, width m) impedance of every hand contact: the skin's compliance")
     torsional_friction: float = _f(lo=0.0, hi=0.1, doc="torsional friction coefficient, m (condim >= 4)")
     cap_friction_solref: list = _f(doc="(timeconst s, dampratio) of the cap hinge's frictionloss")
     cap_friction_solimp: list = _f(doc="(dmin, dmax, width) of the cap hinge's frictionloss")
@@ -168,6 +169,12 @@ class TrainingSignalConfig:
     )
     guard_margin: float = _f(
         lo=0.0, hi=0.99, doc="share of the force and penetration limits where the guard penalty starts"
+    )
+    gate: str = _f(
+        choices=("v1", "v2"),
+        doc="the gate the signal follows: v1 pays the explained rotation (pay_explained_only) and guards the "
+        "control-step force and penetration; v2 pays the rotation sticking contacts turn and guards every "
+        "per-substep limit of gate v2 as well",
     )
 
 
@@ -560,8 +567,8 @@ def _check_consistency(cfg: Config) -> None:
                 f"config key '{key}': expected a multiple of env.physics.control_hz "
                 f"({phys.control_hz}), got {hz}"
             )
-    for key, length in (("contact_solref", 2), ("contact_solimp", 3), ("cap_friction_solref", 2),
-                        ("cap_friction_solimp", 3)):  # fmt: skip
+    for key, length in (("contact_solref", 2), ("contact_solimp", 3), ("skin_solimp", 3),
+                        ("cap_friction_solref", 2), ("cap_friction_solimp", 3)):  # fmt: skip
         value = getattr(cfg.env.mujoco, key)
         if not _are_numbers(value, length):
             raise ConfigError(f"config key 'env.mujoco.{key}': expected {length} numbers, got {value!r}")

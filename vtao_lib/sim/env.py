@@ -210,11 +210,15 @@ class BimanualBottleCapEnv(gym.Env):
         return tuple(np.concatenate([q_right, q_left, self.scene.left.base_state()]).tolist())
 
     def _paid(self, q: RewardInputs, step: HonestyTracker) -> RewardInputs:
-        """The quantities the reward pays: with ``pay_explained_only`` in a training env, the angle and speed
-        terms see only the rotation a touching hand point explains (the episode's and this step's)."""
-        if not (self.training_signal and self.cfg.training_signal.pay_explained_only):
-            return q
-        return dataclasses.replace(q, a_c=self.episode.explained, v_c=step.explained / self.control_dt)
+        """The quantities the reward pays: in a training env, with the v2 signal (``training_signal.gate``)
+        the angle and speed terms see only the rotation sticking contacts turn, with ``pay_explained_only``
+        the rotation a touching hand point explains (the episode's and this step's)."""
+        signal = self.cfg.training_signal
+        if self.training_signal and signal.gate == "v2":
+            return dataclasses.replace(q, a_c=self.episode.stuck, v_c=step.stuck / self.control_dt)
+        if self.training_signal and signal.pay_explained_only:
+            return dataclasses.replace(q, a_c=self.episode.explained, v_c=step.explained / self.control_dt)
+        return q
 
     def _quantities(self, v_c: float, c_flag: bool, q_right: np.ndarray) -> RewardInputs:
         scene, bottle = self.scene, self.scene.bottle

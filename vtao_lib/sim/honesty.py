@@ -180,20 +180,6 @@ _MAXIMA = (
 )  # fmt: skip
 
 
-def guard_penalty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingSignalConfig) -> float:
-    """A training penalty just inside the honesty limits, >= 0: ``guard_weight`` per margin width by which
-    the step's link force or penetration passes ``guard_margin`` of its limit (it keeps growing beyond the
-    limit), so that the learner feels a limit before it breaks it."""
-    total = 0.0
-    for value, limit in (
-        (step.max_contact_force, limits.max_contact_force),
-        (step.max_penetration, limits.max_penetration),
-    ):
-        start = signal.guard_margin * limit
-        total += max(value - start, 0.0) / (limit - start)
-    return signal.guard_weight * total
-
-
 def honest_success_v1(
     cap_angle: float,
     tracker: HonestyTracker,
@@ -230,6 +216,25 @@ GATE_CHECKS = (
 
 
 GATE_QUANTITIES = tuple(value for _, value, _, _ in GATE_CHECKS)  # what a summary reports of a tracker
+
+
+GUARDED_V1 = ("mean_force", "penetration")  # gate checks the v1 signal's guard reads
+
+
+def guard_penalty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingSignalConfig) -> float:
+    """A training penalty just inside the honesty limits, >= 0: ``guard_weight`` per margin width by which
+    one of the step's quantities passes ``guard_margin`` of its limit (it keeps growing beyond the limit),
+    so that the learner feels a limit before it breaks it. The v1 signal guards the control-step link force
+    and the penetration; the v2 signal (``signal.gate``) every upper limit of gate v2 (``GATE_CHECKS``:
+    single contacts, the cap's hinge and the joints' speeds, the hands' mutual force, the bottle's tilt and
+    shift), each a margin width of its own."""
+    total = 0.0
+    for name, value, limit, below in GATE_CHECKS:
+        if below and (signal.gate == "v2" or name in GUARDED_V1):
+            bound = getattr(limits, limit)
+            start = signal.guard_margin * bound
+            total += max(getattr(step, value) - start, 0.0) / (bound - start)
+    return signal.guard_weight * total
 
 
 def gate_failures(tracker: HonestyTracker, limits: HonestyConfig) -> tuple[str, ...]:

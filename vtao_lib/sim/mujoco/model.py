@@ -153,28 +153,37 @@ def _options(spec: mujoco.MjSpec, cfg: EnvConfig) -> None:
     opt.jacobian = mujoco.mjtJacobian.mjJAC_SPARSE  # the hands' 55-61 dofs in separate chains
 
 
+SKIN_SOLMIX = 1000.0  # a hand geom's weight in a contact's mixed solimp: its skin's impedance, to 0.1 %
+
+
 def _surface(cfg: EnvConfig, group: str) -> dict:
-    """Contact attributes of a geom of ``group`` ("right", "left" or "object")."""
+    """Contact attributes of a geom of ``group`` ("right", "left" or "object"). A hand geom carries the
+    skin's impedance (``skin_solimp``), which outweighs (``solmix``) whatever it touches: a pad's force
+    rises over its own compliance, against a rigid bottle or table as against the other hand."""
     mj = cfg.mujoco
     hand = group in ("right", "left")
-    return {
+    surface = {
         "contype": CONTYPE[group],
         "conaffinity": CONAFFINITY[group],
         "condim": mj.condim if hand else 3,
         "friction": [cfg.physics.lateral_friction, mj.torsional_friction, 0.0001],
         "solref": list(mj.contact_solref),
-        "solimp": [*mj.contact_solimp, 0.5, 2.0],
+        "solimp": [*(mj.skin_solimp if hand else mj.contact_solimp), 0.5, 2.0],
     }
+    if hand and list(mj.skin_solimp) != list(mj.contact_solimp):  # equal: MuJoCo's even mix, bit for bit
+        surface["solmix"] = SKIN_SOLMIX
+    return surface
 
 
 def _cap_surface(cfg: EnvConfig) -> dict:
-    """The cap's contact, which wins over the touching hand geom's (priority): torsional friction included.
+    """The cap's contact, which wins over the touching hand geom's (priority): torsional friction included,
+    and the skin's impedance (only hands touch the cap).
 
     PyBullet's compliant cap (``cap_contact_stiffness``) is not copied: as MuJoCo's direct (-6000 N/m, -40
     N·s/m) ``solref`` it let random actions press fingertips 10-12 mm into the cap (README "MuJoCo backend").
     """
     surface = _surface(cfg, "object")
-    surface.update(priority=1, condim=cfg.mujoco.condim)
+    surface.update(priority=1, condim=cfg.mujoco.condim, solimp=[*cfg.mujoco.skin_solimp, 0.5, 2.0])
     return surface
 
 
