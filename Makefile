@@ -13,7 +13,7 @@ lock_hint = { rc=$$?; if ls .snakemake/locks/*.lock >/dev/null 2>&1; then echo "
 another run, or by one that was killed): make unlock CONFIG=$(1) unlocks it unless processes of that run \
 are still alive, which it names"; fi; exit $$rc; }
 
-.PHONY: reproduce test test-quick lint format bench times learnability study study-summary smoke dry-run unlock \
+.PHONY: reproduce test test-quick lint format bench times record learnability study study-summary smoke dry-run unlock \
 	clean-venv
 
 $(STAMP): environment.lock pyproject.toml
@@ -63,7 +63,10 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/rl_speed.py --config $(CONFIG) --out results/benchmarks/rl_speed.json
 
 times: $(STAMP)   # the workflow's benchmark: files summed per rule
-	$(BIN)/python benchmarks/workflow_summary.py --profile $(PROFILE) --out results/$(PROFILE)/workflow_times.json
+	$(BIN)/python benchmarks/workflow_summary.py --profile $(PROFILE) --out out/$(PROFILE)/workflow_times.json
+
+record: $(STAMP)   # the run in out/$(PROFILE)/ becomes the committed record results/$(PROFILE)/ (then git add it)
+	$(BIN)/python -m vtao_lib.jobs.record out/$(PROFILE) results/$(PROFILE)
 
 learnability: $(STAMP)   # about 50 min on 2 cores at the default scale
 	$(BIN)/python benchmarks/learnability.py --config $(CONFIG) --out artifacts/learnability

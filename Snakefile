@@ -2,8 +2,9 @@
 #   snakemake --cores 2                                  # config/default.yaml (what `make reproduce` runs)
 #   snakemake --cores 2 --configfile config/paper.yaml   # the paper's scale
 #   snakemake --cores 2 --configfile config/smoke.yaml   # a tiny end-to-end run
-# Inputs (notebooks, config) are read from the workflow's folder; outputs go under the working directory,
-# so `--directory DIR` runs the whole workflow elsewhere.
+# Inputs (notebooks, config) are read from the workflow's folder; outputs go under the working directory
+# (out/<profile>/ and artifacts/<profile>/), so `--directory DIR` runs the whole workflow elsewhere. The
+# committed results/<profile>/ is the record the run ends by comparing itself with (`make record` promotes).
 # The rules are in workflow/rules/ (one file per stage, helpers and shared names in common.smk), included
 # below; this file stays at the top so that `workflow.basedir` is the repository's root.
 from pathlib import Path
@@ -35,6 +36,14 @@ rule all:
         f"{RESULTS}/tables/main.md",
         f"{RESULTS}/tables/ablation.md",
         f"{RESULTS}/notebooks/05_report_{PROFILE}.html",
+        f"{RESULTS}/tables/record_diff.md",
+
+
+onsuccess:
+    # The run's results beside the committed record's: what this run changed, method by method.
+    diff = Path(f"{RESULTS}/tables/record_diff.md")
+    if diff.exists():
+        print(diff.read_text(), end="")
 
 
 include: "workflow/rules/task.smk"

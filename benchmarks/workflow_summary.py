@@ -1,6 +1,7 @@
 """Workflow time: the `benchmark:` files of one profile's jobs, summed per rule, as JSON and markdown.
 
-Snakemake writes one TSV per job under ``results/<profile>/runs/`` (wall seconds ``s``, ``max_rss`` MB,
+Snakemake writes one TSV per job under ``out/<profile>/runs/`` (a run's folder; ``make record`` copies it
+into the committed ``results/<profile>/``) (wall seconds ``s``, ``max_rss`` MB,
 ``cpu_time``). This sums them per rule (the rule is the file name's prefix before the profile) and
 estimates the wall time on ``--cores`` cores as the total job time divided by the cores (the jobs here use
 one core each; the real wall time also pays for start-up and for the last jobs running alone).
@@ -20,12 +21,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_common import emit_json, write_text  # noqa: E402
 
-RESULTS = Path(__file__).resolve().parents[1] / "results"
+RUNS = Path(__file__).resolve().parents[1] / "out"  # the workflow's run folders, out/<profile>/
 TARGET_HOURS = {"default": 2.0, "smoke": 10 / 60}
 
 
 def summarise(profile: str, cores: int, runs: Path | None = None) -> dict:
-    runs = RESULTS / profile / "runs" if runs is None else runs
+    runs = RUNS / profile / "runs" if runs is None else runs
     per_rule: dict[str, dict] = defaultdict(lambda: {"jobs": 0, "seconds": 0.0, "max_rss_mb": 0.0})
     for path in sorted(runs.glob(f"*_{profile}*.tsv")):
         rule = path.name.split(f"_{profile}")[0]

@@ -6,7 +6,18 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "vtao_lib"
 LAYER = {
     **dict.fromkeys(
-        ("atomic", "cli", "config", "experiments", "provenance", "run_identity", "assets", "jobs"), 0
+        (
+            "atomic",
+            "cli",
+            "config",
+            "experiments",
+            "provenance",
+            "run_identity",
+            "notebook_paths",
+            "assets",
+            "jobs",
+        ),
+        0,
     ),
     **dict.fromkeys(("sim", "data", "models"), 1),
     **dict.fromkeys(("pretrain", "rl", "study"), 2),

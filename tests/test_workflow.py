@@ -92,7 +92,7 @@ def test_make_times_writes_into_the_profile_folder(config, folder):
     run = subprocess.run(command, cwd=ROOT, capture_output=True, text=True)
     assert run.stdout.splitlines() == [
         f".venv/bin/python benchmarks/workflow_summary.py --profile {folder} "
-        f"--out results/{folder}/workflow_times.json"
+        f"--out out/{folder}/workflow_times.json"
     ]
 
 
@@ -102,24 +102,29 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
     first = _snakemake("--cores", "2", "--configfile", smoke, cwd=tmp_path)
     assert first.returncode == 0, first.stderr[-3000:]
     for name in (
-        "results/smoke/figures/bottles.png",
-        "results/smoke/figures/scene.png",
-        "results/smoke/notebooks/00_task_smoke.ipynb",
-        "results/smoke/notebooks/01_dataset_smoke.ipynb",
-        "results/smoke/figures/dataset_frames.png",
+        "out/smoke/figures/bottles.png",
+        "out/smoke/figures/scene.png",
+        "out/smoke/notebooks/00_task_smoke.ipynb",
+        "out/smoke/notebooks/01_dataset_smoke.ipynb",
+        "out/smoke/figures/dataset_frames.png",
         "artifacts/smoke/dataset/vtao.h5",
         "artifacts/smoke/pretrain/VTAO/encoder.pt",
-        "results/smoke/figures/pretrain_VTAO_image.png",
-        "results/smoke/notebooks/02_pretrain_VTAO_smoke.ipynb",
-        "results/smoke/notebooks/03_rl_VTAO_0_smoke.ipynb",
-        "results/smoke/figures/rl_Base_0_curves.png",
-        "results/smoke/eval/VTAO/0.csv",
-        "results/smoke/eval/Base/0.csv",
-        "results/smoke/tables/main.md",
-        "results/smoke/tables/ablation.md",
-        "results/smoke/notebooks/05_report_smoke.html",
+        "out/smoke/figures/pretrain_VTAO_image.png",
+        "out/smoke/notebooks/02_pretrain_VTAO_smoke.ipynb",
+        "out/smoke/notebooks/03_rl_VTAO_0_smoke.ipynb",
+        "out/smoke/figures/rl_Base_0_curves.png",
+        "out/smoke/eval/VTAO/0.csv",
+        "out/smoke/eval/Base/0.csv",
+        "out/smoke/tables/main.md",
+        "out/smoke/tables/ablation.md",
+        "out/smoke/notebooks/05_report_smoke.html",
     ):
         assert (tmp_path / name).stat().st_size > 1000, name
+    # The run ends by printing how its evaluation compares with the committed record's, method by method.
+    diff = (tmp_path / "out/smoke/tables/record_diff.md").read_text()
+    assert "against the committed record" in diff and diff in first.stdout
+    for method in ("VTAO", "Base"):
+        assert any(line.startswith(f"| {method} | seen |") for line in diff.splitlines()), diff
     again = _snakemake("--cores", "2", "--configfile", smoke, cwd=tmp_path)
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" in again.stdout + again.stderr
@@ -137,7 +142,7 @@ def test_smoke_run_end_to_end_then_nothing_to_do(tmp_path):
     assert partial.returncode == 0, partial.stderr[-3000:]
     rows = {
         cells[0]: cells
-        for line in (tmp_path / "results/smoke/tables/main.md").read_text().splitlines()
+        for line in (tmp_path / "out/smoke/tables/main.md").read_text().splitlines()
         if line.startswith("| ") and (cells := [c.strip() for c in line.strip("|").split("|")])
     }
     for method in ("VTAO", "Base"):  # Method, Honest seen, ..., Data

@@ -36,7 +36,11 @@ except ConfigError as err:
 PROFILE = CFG.name
 RESOLVED = f"artifacts/config/{PROFILE}.yaml"
 ART = f"artifacts/{PROFILE}"  # large outputs of one profile: raw capture, dataset, checkpoints
-RESULTS = f"results/{PROFILE}"  # what a profile shows: figures, tables, eval, notebooks, runs (benchmark files)
+# What a run shows (figures, tables, eval, notebooks, runs: benchmark files): the run's own folder, never the
+# committed record results/<profile>/ (the record of an earlier run, not a cache: `make record` promotes a
+# run to it; the run ends by comparing its evaluation with the record's, vtao_lib/eval/record_diff.py).
+RESULTS = f"out/{PROFILE}"
+RECORD = BASE / "results" / PROFILE
 SHARDS = list(range(CFG.dataset.capture.shards))
 DATASET = f"{ART}/dataset/vtao.h5"
 # Encoders the configured methods need, each pre-trained once (v1 and v3 use VTA's and VT's).

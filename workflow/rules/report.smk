@@ -42,3 +42,23 @@ rule report:
             " && {params.python} -m jupyter nbconvert --to html {output.nb} --output-dir {params.notebooks}"
             " --output {params.html_name}) > {log} 2>&1"
         )
+
+
+rule record_diff:
+    """The run's evaluation against the committed record's, method by method (printed when the run ends)."""
+    input:
+        evals=expand(f"{RESULTS}/eval/{{method}}/{{seed}}.csv", method=RL_METHODS, seed=SEEDS),
+    output:
+        replaced(f"{RESULTS}/tables/record_diff.md"),
+    params:
+        python=PYTHON,
+        run=f"{RESULTS}/eval",
+        record=str(RECORD / "eval"),
+    log:
+        f"logs/record_diff_{PROFILE}.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    shell:
+        "{params.python} -m vtao_lib.eval.record_diff {params.run:q} {params.record:q} --out {output:q} > {log} 2>&1"
