@@ -2,10 +2,13 @@
 
 An arm is a profile under ``config/study/<arm>.yaml`` (inheriting the default). The learner trains on
 (joint_pos, joint_vel, object_state) for ``--minutes`` of training wall time (evaluation excluded) or
-``--steps`` env steps, whichever comes first. Every ``learnability.eval_every`` steps it is evaluated by
-the study's protocol (deterministic, every seen bottle ``--episodes-per-bottle`` times at fixed reset
-seeds, the honesty gate unchanged, never the training signal), and a checkpoint is written; a rerun of the
-same arm and seed resumes from it. Curves land as they happen under ``--out``/<arm>/<seed>/:
+``--steps`` env steps, whichever comes first, both checked at iteration boundaries (PPO's rollouts). At the
+first boundary past every ``learnability.eval_every`` steps it is evaluated by the study's protocol
+(deterministic, every seen bottle ``--episodes-per-bottle`` times at fixed reset seeds, the honesty gate
+unchanged, never the training signal), and a checkpoint is written that resumes exactly: a rerun of the
+same arm and seed with a larger budget (or after a kill -9) continues from it as the uninterrupted run
+would have, bit for bit but for the wall-clock minutes; with its budget spent it is up to date and trains
+nothing. Curves land as they happen under ``--out``/<arm>/<seed>/:
 
 - ``curve.csv``: moving averages of the last 10 training episodes every 2,048 steps;
 - ``evals.csv``: one row per evaluation (steps, minutes, honest and raw success, cap angle, honesty);
@@ -46,7 +49,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import torch
-from stable_baselines3 import SAC
+from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -55,6 +58,7 @@ from vtao_lib.config import load_config, to_dict, with_substeps_scaled
 from vtao_lib.rl.episode_stats import WINDOW, append_csv_row, window_means
 from vtao_lib.rl.learner_inputs import learner_inputs
 from vtao_lib.rl.learners import load_learner, make_learner, make_normaliser
+from vtao_lib.rl.resume_snapshot import restore, save_snapshot, snapshot_path
 from vtao_lib.run_identity import without_added_defaults
 from vtao_lib.study import BASE_PROFILE
 from vtao_lib.study.critic_warmup import CriticWarmup
@@ -67,6 +71,7 @@ from vtao_lib.study.learners import (
 
 ROOT = Path(__file__).resolve().parents[1]
 LOG_EVERY = 2048  # env steps between curve rows
+SAC_CHUNK = 1024  # env steps of one SAC learn call (an iteration boundary after each)
 LAST_EVAL = "last_eval_episodes.json"  # the latest evaluation's episode summaries
 BEST = "best"  # checkpoint subfolder: the policy of the best honest evaluation
 DEMO_SEED = 70_000  # reset seeds of the recorded gait episodes (neither training's nor evaluation's)
@@ -124,21 +129,30 @@ def ladder(evals: pd.DataFrame) -> dict:
 
 
 class StudyCallback(BaseCallback):
-    """Curve rows, periodic protocol evaluations with checkpoints, and the wall-clock budget."""
+    """Curve rows every ``run.log_every`` steps and the training clock; what it counts is part of a checkpoint
+    (``state``), so a resumed run writes the rows the uninterrupted one would."""
 
-    def __init__(self, run, budget_s: float, max_steps: int):
+    def __init__(self, run, state: dict | None = None):
         super().__init__()
-        self.run, self.budget_s, self.max_steps = run, budget_s, max_steps
-        self.window: list[dict] = []
-        self.episodes = 0
-        self.breaks = 0
-        self._next_log = self._next_eval = 0
+        self.run = run
+        state = state or {"window": [], "episodes": 0, "breaks": 0, "next_log": run.log_every}
+        self.window: list[dict] = list(state["window"])
+        self.episodes, self.breaks, self.next_log = state["episodes"], state["breaks"], state["next_log"]
         self._clock = 0.0
+
+    def state(self) -> dict:
+        return {
+            "window": self.window,
+            "episodes": self.episodes,
+            "breaks": self.breaks,
+            "next_log": self.next_log,
+        }
 
     def _on_training_start(self) -> None:
         self._clock = time.perf_counter()
-        self._next_log = self.num_timesteps + LOG_EVERY
-        self._next_eval = self.num_timesteps + self.run.cfg.learnability.eval_every
+
+    def _on_training_end(self) -> None:
+        self._tick()  # the iteration's update counts as training time
 
     def _tick(self) -> float:
         now = time.perf_counter()
@@ -152,8 +166,8 @@ class StudyCallback(BaseCallback):
                 self.window = [*self.window[-(WINDOW - 1) :], info["episode_summary"]]
                 self.episodes += 1
                 self.breaks += int(info["episode_summary"]["honesty_break"])
-        if self.num_timesteps >= self._next_log:
-            self._next_log += LOG_EVERY
+        if self.num_timesteps >= self.next_log:
+            self.next_log += self.run.log_every
             row = {
                 "timesteps": self.num_timesteps,
                 "train_minutes": round(self._tick() / 60, 3),
@@ -162,12 +176,37 @@ class StudyCallback(BaseCallback):
                 "honesty_breaks": self.breaks,
             }
             append_csv_row(self.run.dir / "curve.csv", row, CURVE_COLUMNS)
-        if self.num_timesteps >= self._next_eval:
-            self._next_eval += self.run.cfg.learnability.eval_every
-            self._tick()
-            self.run.evaluate_and_checkpoint(self.model, self.num_timesteps)
-            self._clock = time.perf_counter()  # evaluation time is not training time
-        return self._tick() < self.budget_s and self.num_timesteps < self.max_steps
+        return True  # the budget is checked between iterations (``train``)
+
+
+def iteration_steps(model, next_eval: int, max_steps: int) -> int:
+    """Env steps of one ``learn`` call, which ends at an iteration boundary: PPO's rollout (n_steps x
+    n_envs); SAC updates after every step, so up to the next evaluation or the step budget, at most
+    ``SAC_CHUNK``."""
+    if isinstance(model, PPO):
+        return model.n_steps * model.n_envs
+    return max(1, min(SAC_CHUNK, next_eval - model.num_timesteps, max_steps - model.num_timesteps))
+
+
+def train(run, model, budget_s: float, max_steps: int, extra_callbacks=()) -> None:
+    """Iterations until the wall-time or step budget is spent, both checked at iteration boundaries; at the
+    first boundary past each ``eval_every`` steps the protocol's evaluation and a checkpoint that resumes
+    exactly (``rl/resume_snapshot.py``: envs, normaliser returns, random generators; the callback's counts
+    in state.json); the final policy evaluated and checkpointed."""
+    study = StudyCallback(run, run.callback_state)
+    every = run.cfg.learnability.eval_every
+    while run.train_s < budget_s and model.num_timesteps < max_steps:
+        model.learn(
+            iteration_steps(model, run.next_eval, max_steps),
+            callback=[study, *extra_callbacks],
+            reset_num_timesteps=False,
+            progress_bar=False,
+        )
+        if model.num_timesteps >= run.next_eval:
+            run.next_eval += every * (1 + (model.num_timesteps - run.next_eval) // every)
+            run.evaluate_and_checkpoint(model, model.num_timesteps, study.state())
+    if run.last_eval_timesteps() != model.num_timesteps:  # the budget's stop, between two evaluations
+        run.evaluate_and_checkpoint(model, model.num_timesteps, study.state(), on_grid=False)
 
 
 class ArmRun:
@@ -207,6 +246,9 @@ class ArmRun:
         self.ckpt.mkdir(parents=True, exist_ok=True)
         self.train_s = 0.0
         self.norm: VecNormalize | None = None
+        self.callback_state: dict | None = None  # the curve's counts at the checkpoint resumed from
+        self.next_eval = self.cfg.learnability.eval_every  # env steps of the next evaluation
+        self.log_every = LOG_EVERY  # env steps between curve rows
 
     def identity(self) -> dict:
         """What a checkpoint was trained from: the arm's settings and, in stage 2, the stage-1 weights."""
@@ -231,8 +273,9 @@ class ArmRun:
         defaults = json.loads(json.dumps({"config": to_dict(load_config(BASE_PROFILE))}, default=float))
         return without_added_defaults(stored, current, defaults)
 
-    def build(self):
-        """A new learner, or the checkpointed one when its identity matches; CSVs trimmed to it."""
+    def build(self, budget_s: float, max_steps: int):
+        """A new learner, or the checkpointed one when its identity matches (CSVs trimmed to it): put back
+        exactly where the checkpoint left it when the budget asks for more training, else as it ended."""
         lc = self.cfg.learnability
         venv = arm_vec_env(
             self.cfg, self.stage, lc.n_envs, self.seed, training_signal=True, inputs=self.inputs
@@ -240,16 +283,7 @@ class ArmRun:
         state_path = self.ckpt / "state.json"
         state = json.loads(state_path.read_text()) if state_path.exists() else None
         if state is not None and state["identity"] == self._comparable(state["identity"]):
-            self.norm = VecNormalize.load(str(self.ckpt / "vecnormalize.pkl"), venv)
-            model = load_learner(self.ckpt / "model.zip", lc, self.norm)
-            resumed = f"[resume] {self.arm}/{self.seed} at {state['timesteps']} steps"
-            if lc.algorithm == "sac":
-                model.load_replay_buffer(str(self.ckpt / "replay_buffer.pkl"))
-                resumed += f", {model.replay_buffer.size()} transitions in the replay buffer"
-            self.train_s = state["train_s"]
-            self._trim(state["timesteps"])
-            print(resumed, file=sys.stderr, flush=True)
-            return model
+            return self.resume(venv, state, budget_s, max_steps)
         if (self.dir / "evals.csv").exists() or state is not None:
             raise SystemExit(
                 f"{self.dir} (or {self.ckpt}) holds a run of another configuration of arm {self.arm!r}; "
@@ -270,6 +304,39 @@ class ArmRun:
             # the untrained policy plays (nearly) the gait (of the ranges' midpoints; the left pre-grasp)
             self.evaluate_and_checkpoint(model, 0)
         return model
+
+    def resume(self, venv, state: dict, budget_s: float, max_steps: int):
+        """The checkpointed learner; when the budget asks for more training, with its envs, normaliser
+        returns, random generators and curve counts as they were (an exact resume), else as it ended."""
+        lc = self.cfg.learnability
+        self.norm = VecNormalize.load(str(self.ckpt / "vecnormalize.pkl"), venv)
+        model = load_learner(self.ckpt / "model.zip", lc, self.norm, continues=True)
+        self.train_s = state["train_s"]
+        more = self.train_s < budget_s and state["timesteps"] < max_steps
+        where = f"{self.arm}/{self.seed}{'/stage2' if self.stage == 2 else ''} at {state['timesteps']} steps"
+        if not more:
+            print(f"[up to date] {where}: its budget is spent; nothing trained", file=sys.stderr, flush=True)
+            return model
+        if "next_eval" not in state or not snapshot_path(self.ckpt / "model.zip").is_file():
+            raise SystemExit(
+                f"{where}: the checkpoint in {self.ckpt} was written before exact resumes (no resume "
+                "snapshot), so it cannot continue as the uninterrupted run would; move it and the run's "
+                f"folder {self.dir} away to train from zero"
+            )
+        resumed = f"[resume] {where}, exactly"
+        if lc.algorithm == "sac":
+            model.load_replay_buffer(str(self.ckpt / "replay_buffer.pkl"))
+            resumed += f", {model.replay_buffer.size()} transitions in the replay buffer"
+        self.callback_state, self.next_eval = state["callback"], state["next_eval"]
+        self._trim(state["timesteps"], evals_through=state["timesteps"] - int(state["off_grid"]))
+        restore(model, self.ckpt / "model.zip")  # envs, counters, random generators: last before learn
+        print(resumed, file=sys.stderr, flush=True)
+        return model
+
+    def last_eval_timesteps(self) -> int | None:
+        """Env steps of the last evaluation in evals.csv (None before the first)."""
+        path = self.dir / "evals.csv"
+        return int(pd.read_csv(path)["timesteps"].iloc[-1]) if path.exists() else None
 
     def clone_gait(self, model) -> None:
         """Start the learner cloned from the gait's honest successes; evaluated at 0 steps."""
@@ -293,18 +360,28 @@ class ArmRun:
         print(f"[demos] {self.arm}/{self.seed} {json.dumps(record)}", file=sys.stderr, flush=True)
         self.evaluate_and_checkpoint(model, 0)
 
-    def _trim(self, timesteps: int) -> None:
-        for name in ("curve.csv", "evals.csv"):
+    def _trim(self, timesteps: int, evals_through: int | None = None) -> None:
+        """Drop the curve rows past ``timesteps`` and the evaluations past ``evals_through`` (default the
+        same): rows a run wrote after its checkpoint, and a budget stop's final evaluation."""
+        for name, last in (
+            ("curve.csv", timesteps),
+            ("evals.csv", timesteps if evals_through is None else evals_through),
+        ):
             path = self.dir / name
             if path.exists():
                 table = pd.read_csv(path)
-                kept = table[table["timesteps"] <= timesteps]
+                kept = table[table["timesteps"] <= last]
                 if len(kept) < len(table):  # rows past the checkpoint: a run interrupted between the two
                     _write_text(path, kept.to_csv(index=False))
 
-    def evaluate_and_checkpoint(self, model, timesteps: int) -> dict:
-        """Evaluate by the study's protocol, append the row, write the checkpoint; the policy of the best
-        honest evaluation so far is also kept in ``best/``."""
+    def evaluate_and_checkpoint(
+        self, model, timesteps: int, callback_state: dict | None = None, on_grid: bool = True
+    ) -> dict:
+        """Evaluate by the study's protocol, append the row, write the checkpoint (at an iteration boundary,
+        with the resume snapshot and ``callback_state``, the curve's counts); the policy of the best honest
+        evaluation so far is also kept in ``best/``. An evaluation off the ``eval_every`` grid (a budget's
+        stop) is the run's final one until a larger budget resumes it, which drops its row: the resumed run's
+        evaluations are the uninterrupted run's."""
         seen = list(self.cfg.bottles.seen)
         evals_path = self.dir / "evals.csv"
         best_so_far = pd.read_csv(evals_path)["honest_success"].max() if evals_path.exists() else -1.0
@@ -325,9 +402,17 @@ class ArmRun:
         if isinstance(model, SAC):
             with replacing(self.ckpt / "replay_buffer.pkl") as tmp:
                 model.save_replay_buffer(str(tmp))
-        state = {"identity": self.identity(), "timesteps": timesteps, "train_s": self.train_s}
+        save_snapshot(model, self.ckpt / "model.zip")  # after the evaluation, which draws from no generator
+        state = {
+            "identity": self.identity(),
+            "timesteps": timesteps,
+            "train_s": self.train_s,
+            "next_eval": self.next_eval,
+            "callback": callback_state or StudyCallback(self).state(),
+            "off_grid": not on_grid,
+        }
         _write_text(self.ckpt / "state.json", json.dumps(state, default=float))
-        if row["honest_success"] > best_so_far:
+        if row["honest_success"] > best_so_far and on_grid:
             self.keep_best(row)
         self.write_summary()
         return row
@@ -476,6 +561,7 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=40.0, help="training wall-time budget")
     parser.add_argument("--steps", type=int, default=10**9, help="env-step budget")
     parser.add_argument("--episodes-per-bottle", type=int, default=2)
+    parser.add_argument("--log-every", type=int, default=LOG_EVERY, help="env steps between curve rows")
     parser.add_argument("--out", default=str(ROOT / "results/benchmarks/learnability"))
     parser.add_argument("--artifacts", default=str(ROOT / "artifacts/study"))
     parser.add_argument(
@@ -504,13 +590,12 @@ def main() -> None:
         )
     except (KeyError, ValueError, FileNotFoundError) as err:
         raise SystemExit(f"{config.stem}: {err}") from err
-    model = run.build()
-    if run.train_s < 60 * args.minutes and model.num_timesteps < args.steps:
-        callback = [StudyCallback(run, 60 * args.minutes, args.steps)]
-        if run.cfg.learnability.critic_warmup_steps:
-            callback.append(CriticWarmup(run.cfg.learnability.critic_warmup_steps))
-        model.learn(10**9, callback=callback, reset_num_timesteps=False, progress_bar=False)
-        run.evaluate_and_checkpoint(model, model.num_timesteps)
+    budget_s = 60 * args.minutes
+    run.log_every = args.log_every
+    model = run.build(budget_s, args.steps)
+    if run.train_s < budget_s and model.num_timesteps < args.steps:
+        warmup = run.cfg.learnability.critic_warmup_steps
+        train(run, model, budget_s, args.steps, [CriticWarmup(warmup)] if warmup else [])
     if run.stage == 1 and not _of_policy(run.dir / "stage2_under_stage1.json", model):
         run.stage2_check(model)
     if args.unseen and not _of_policy(run.dir / "unseen.json", model):

@@ -256,7 +256,8 @@ def test_tiny_arm_runs_evaluates_and_resumes(tmp_path, base, settings):
         assert "transitions in the replay buffer" in second.stderr
     resumed = pd.read_csv(run_dir / "evals.csv")
     assert resumed.timesteps.is_monotonic_increasing and resumed.timesteps.iloc[-1] >= 200
-    assert list(resumed.timesteps[: len(evals)]) == list(evals.timesteps)
+    grid = [t for t in evals.timesteps if t % 64 == 0]  # a budget stop's evaluation off the grid is dropped
+    assert list(resumed.timesteps[: len(grid)]) == grid and len(grid) >= 1
     # The robustness check compares against the final evaluation, episode by episode.
     robust = json.loads((run_dir / "robustness_x2.json").read_text())
     assert robust["timesteps"] == resumed.timesteps.iloc[-1] and robust["episodes"] == 2
