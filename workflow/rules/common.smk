@@ -17,7 +17,7 @@ from vtao_lib.jobs.failure_mark import read_mark
 from vtao_lib.jobs.processes import watch_run
 
 PYTHON = sys.executable
-PAPERMILL = f"{PYTHON} -m papermill --kernel python3"
+PAPERMILL = f"{PYTHON} -m vtao_lib.jobs.notebook"  # papermill, the notebook renamed into place on success
 
 
 def profile_config():
