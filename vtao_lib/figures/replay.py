@@ -8,7 +8,9 @@ normaliser beside it with ``rl.normalise``). The method and stage come from the 
 (``--variant`` / ``--stage`` to choose); ``--config`` is the profile it was trained with (default: the
 default profile). Episodes as ``vtao_lib.rl.replay`` plays them; one line each: bottle, steps, cap angle,
 explained share, penetration, control-step force, left links on the body, fall, success and honest
-success; then the shares. ``--strip`` renders the first episode as a row of head-camera frames.
+success; then the shares. ``--strip`` renders the first episode as a row of head-camera frames;
+``--close-up`` the episode of ``--bottle`` (the study's first seed for it) as close-ups of the cap over the
+per-substep peaks gate v2 judges (``figures/grip.py``): how a twist grips, frame by frame.
 
 A study run folder of ``benchmarks/study.py`` (or its ``model.zip``; e.g. the committed
 ``results/benchmarks/learnability/pinch_guard_asym_explained_ppo_mujoco/2/policy``) plays as the study
@@ -25,18 +27,21 @@ from pathlib import Path
 import numpy as np
 
 from vtao_lib.config import load_config
+from vtao_lib.figures.grip import grip_figure, record_close_up
 from vtao_lib.figures.rl import rollout_strip
 from vtao_lib.provenance import provenance, require_commit
 from vtao_lib.rl.replay import REPLAY_SEED, episode_line, replay
 from vtao_lib.rl.rollout import rollout_frames
 from vtao_lib.rl.stage_checkpoint import read_state
+from vtao_lib.rl.task_design import policy_env
 from vtao_lib.rl.trained_policy import load_trained_policy
 from vtao_lib.study.committed import is_study_run, load_study_policy, recorded_stage
 from vtao_lib.study.committed import replay as study_replay
-from vtao_lib.study.learners import EVAL_SEED
+from vtao_lib.study.learners import EVAL_SEED, learner_env, policy_action
 from vtao_lib.study.learners import rollout_frames as study_frames
 
 STRIP_FRAMES = 8
+CLOSE_UP_FRAMES = 6
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -50,8 +55,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--encoder", type=Path, default=None, help="a pre-trained method's encoder.pt")
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--strip", type=Path, default=None, help="PNG of the first episode's frames")
+    parser.add_argument("--close-up", type=Path, default=None, help="PNG: close-ups of the cap and the peaks")
+    parser.add_argument("--bottle", type=int, default=0, help="the seen bottle of the --close-up episode")
     args = parser.parse_args(argv)
-    if args.strip is not None:
+    if args.strip is not None or args.close_up is not None:
         require_commit("vtao_lib.figures.replay")
     if args.episodes < 1:
         parser.error(f"--episodes: expected a positive number, got {args.episodes}")
@@ -75,7 +82,21 @@ def main(argv: list[str] | None = None) -> int:
     if args.strip is not None:
         frames = rollout_frames(policy, cfg, stage, STRIP_FRAMES, REPLAY_SEED)
         print(f"frames: {rollout_strip(frames, args.strip, provenance(cfg, 'vtao_lib.figures.replay'))}")
+    if args.close_up is not None:
+        env = policy_env(cfg, policy.variant, stage, bottles="seen")
+        close_up(env, policy.act, cfg, f"{variant}, stage {stage}", args)
     return 0
+
+
+def close_up(env, act, cfg, name: str, args: argparse.Namespace) -> None:
+    """The --close-up figure of bottle ``args.bottle``'s episode at the study's first seed for it."""
+    seed = EVAL_SEED + 100 * args.bottle
+    frames, trace = record_close_up(env, act, CLOSE_UP_FRAMES, seed, {"bottle": args.bottle})
+    title = f"{name}, bottle {args.bottle}, seed {seed}"
+    path = grip_figure(
+        frames, trace, cfg.env.honesty, title, args.close_up, provenance(cfg, "vtao_lib.figures.replay")
+    )
+    print(f"close-ups: {path}")
 
 
 def replay_study_run(args: argparse.Namespace) -> int:
@@ -93,6 +114,11 @@ def replay_study_run(args: argparse.Namespace) -> int:
     if args.strip is not None:
         frames = study_frames(model, norm, cfg, stage, STRIP_FRAMES, EVAL_SEED, inputs)
         print(f"frames: {rollout_strip(frames, args.strip, provenance(cfg, 'vtao_lib.figures.replay'))}")
+    if args.close_up is not None:
+        env = learner_env(cfg, stage, bottles=list(cfg.bottles.seen), inputs=inputs)
+        close_up(
+            env, lambda obs: policy_action(model, norm, obs, inputs), cfg, f"{cfg.name}, stage {stage}", args
+        )
     return 0
 
 
