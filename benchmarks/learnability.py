@@ -173,7 +173,7 @@ def main() -> None:
     parser.add_argument("--config", default="config/default.yaml")
     parser.add_argument("--out", default="artifacts/learnability")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--figures", default="results/default/figures", help="curve and frame figures")
+    parser.add_argument("--figures", default="results/benchmarks", help="curve and frame figures")
     parser.add_argument("--replot", action="store_true", help="only redraw the figures of a finished run")
     parser.add_argument("--report", default="results/benchmarks", help="folder of the published JSON, curve")
     args = parser.parse_args()

@@ -210,3 +210,10 @@ def test_every_command_a_page_shows_answers_help_and_takes_its_options(entry):
     offered = set(OPTION.findall(done.stdout))
     unknown = sorted(ENTRY_POINTS[entry] - offered)
     assert not unknown, f"python {' '.join(entry)} does not take the options the docs pass it: {unknown}"
+
+
+def test_the_readme_is_a_front_door_not_the_reference():
+    """At most 200 lines (the reference is docs/), with a picture of the task and its two commands."""
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 200
+    assert "![" in text and "make reproduce" in text and "make test" in text
