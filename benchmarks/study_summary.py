@@ -60,8 +60,10 @@ def arm_settings(arm: str) -> dict:
         (lc.demo_episodes > 0, "cloned gait"),
     )
     prior = next((name for on, name in priors if on), "none")
+    mj = cfg.env.mujoco
     return {
         "backend": cfg.env.backend,
+        "physics": "skin" if list(mj.skin_solimp) != list(mj.contact_solimp) else "rigid",
         "algorithm": lc.algorithm,
         "inputs": method or "privileged",
         "critic": "asymmetric" if lc.asymmetric_critic else "same inputs",
@@ -86,6 +88,7 @@ def collect(runs: Path, pattern: str = "*/*/summary.json") -> tuple[pd.DataFrame
             "arm": arm,
             "seed": seed,
             **arm_settings(arm),
+            "gate": evaluation_gate(summary_path.with_name("last_eval_episodes.json")),
             "timesteps": summary["timesteps"],
             "train_minutes": round(summary["train_minutes"], 1),
             "steps_per_s": summary["steps_per_s"],
@@ -108,6 +111,15 @@ def collect(runs: Path, pattern: str = "*/*/summary.json") -> tuple[pd.DataFrame
     return pd.DataFrame(rows), pd.concat(evals, ignore_index=True)
 
 
+def evaluation_gate(episodes_path: Path) -> str:
+    """The gate a run's evaluations were judged by: "v2" when its episodes name their failed checks
+    (``gate_failures``, written since gate v2), "v1" before (or when the episodes were not kept)."""
+    if not episodes_path.is_file():
+        return "v1"
+    episodes = json.loads(episodes_path.read_text())["episodes"]
+    return "v2" if episodes and "gate_failures" in episodes[0] else "v1"
+
+
 def committed_verdicts(gate: dict | None, stage: int) -> dict[str, str]:
     """arm -> its committed policy judged again (``benchmarks/judge_gate.py``'s JSON, at the study's seeds on
     the seen bottles): gate v2's and gate v1's honest success and the per-substep peaks of its episodes."""
@@ -127,15 +139,17 @@ def committed_verdicts(gate: dict | None, stage: int) -> dict[str, str]:
 
 def markdown(table: pd.DataFrame, rung: str = "60%", verdicts: dict[str, str] | None = None) -> str:
     """The table of arms (means over seeds) and what each reached: the first honest success and ``rung``
-    (the stage's target: 60 % in stage 1, 30 % in stage 2), honest success as committed (gate v1), and
+    (the stage's target: 60 % in stage 1, 30 % in stage 2), honest success as evaluated (by the gate and on
+    the physics the "judged by" column names: gate v1 before issue 28, rigid or skin contacts), and
     its committed policy judged by gate v2 (``verdicts``; "not kept" where no policy was committed)."""
     verdicts = verdicts or {}
     lines = [
         "| arm | backend | learner | inputs | training signal | critic | prior | pre-grasps (right / left) "
         "| seeds | env steps | train min | steps/s | honest (final / best) | raw | cap angle (rad) "
         "| explained | pen. (mm) | force (N) | left links on body | first honest success "
-        f"| {rung.replace('%', ' %')} reached (seeds) | committed policy, gate v2 |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        f"| {rung.replace('%', ' %')} reached (seeds) | judged by (gate, physics) "
+        "| committed policy, gate v2 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for arm, group in table.groupby("arm", sort=False):
         first = group.iloc[0]
@@ -165,6 +179,7 @@ def markdown(table: pd.DataFrame, rung: str = "60%", verdicts: dict[str, str] | 
             f"| {group.explained_fraction.mean():.2f} "
             f"| {group.max_penetration_mm.mean():.1f} | {group.max_contact_force.mean():.1f} "
             f"| {group.left_links_on_body.mean():.1f} | {ladder} | {target} "
+            f"| gate {'/'.join(sorted(set(group.gate)))}, {first.physics} "
             f"| {verdicts.get(arm, 'not kept')} |"
         )
     return "\n".join(lines) + "\n"

@@ -442,6 +442,9 @@ def test_study_summary_names_a_methods_inputs_and_tables_stage_2_apart(tmp_path)
         pd.DataFrame([{"timesteps": 100, "train_minutes": 1.0, "honest_success": honest}]).to_csv(
             folder / "evals.csv", index=False
         )
+        if not sub:  # stage 1 evaluated since gate v2 (its episodes name their failed checks); stage 2 before
+            episodes = {"timesteps": 100, "episodes": [{"bottle": 0, "gate_failures": []}]}
+            (folder / "last_eval_episodes.json").write_text(json.dumps(episodes))
     stage1, _ = study_summary.collect(tmp_path)
     stage2, _ = study_summary.collect(tmp_path, "*/*/stage2/summary.json")
     assert len(stage1) == 1 and len(stage2) == 1
@@ -450,6 +453,8 @@ def test_study_summary_names_a_methods_inputs_and_tables_stage_2_apart(tmp_path)
     assert row.right_pregrasp == "fingertips" and row.final_honest_success == 0.8
     assert stage2.iloc[0].final_honest_success == 0.0
     assert "| Base+Obj |" in study_summary.markdown(stage1)
+    assert (row.gate, stage2.iloc[0].gate, row.physics) == ("v2", "v1", "rigid")
+    assert "| gate v2, rigid |" in study_summary.markdown(stage1)
 
 
 def test_study_summary_interpolates_seeds_evaluated_at_different_steps():
