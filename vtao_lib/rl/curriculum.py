@@ -70,6 +70,7 @@ from vtao_lib.rl.stage_checkpoint import (
     write_json,
 )
 from vtao_lib.rl.task_design import critic_keys, observation_keys, stage_design
+from vtao_lib.rl.tensorboard_trim import trim_events
 from vtao_lib.run_identity import differences, input_digests, set_aside
 
 CREATED_BY = "vtao_lib.rl.curriculum"
@@ -217,6 +218,7 @@ def train_stage(
                 "unfinished run with these settings and inputs), its envs replayed to where they were"
             )
             model = load_learner(checkpoint, cfg.rl, venv, device, directory / TENSORBOARD, continues=True)
+            trim_events(directory / TENSORBOARD, state["timesteps"])  # points past it are written again
         previous = state or {"seconds": 0.0, "window": [], "episodes": 0, "init_from": init_from}
         stats = IterationLog(
             directory / PROGRESS, stage, iteration_steps, cfg.rl.success_window, previous["window"],
