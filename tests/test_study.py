@@ -61,6 +61,25 @@ def test_breaks_honesty_by_hand(step, breaks):
 
 
 @pytest.mark.parametrize(
+    ("peaks", "v1", "v2"),
+    [
+        ({"peak_hinge_speed": 29.9, "peak_cap_contact_force": 45.9}, False, False),  # just inside
+        ({"peak_hinge_speed": 30.0}, False, True),  # the cap at its limit on the hinge: only v2 reads it
+        ({"peak_body_contact_force": 60.0}, False, True),
+        ({"max_bottle_tilt": 0.25}, False, True),
+        ({"max_penetration": 0.005}, True, True),  # gate v1's limits break both
+        ({"peak_cap_speed": 500.0}, False, False),  # the cap's world speed is no check
+    ],
+)
+def test_a_step_breaks_the_v2_signal_at_any_per_substep_limit_by_hand(peaks, v1, v2):
+    cfg = load_config().env
+    step = HonestyTracker(**peaks)
+    for gate, breaks in (("v1", v1), ("v2", v2)):
+        signal = dataclasses.replace(cfg.training_signal, gate=gate)
+        assert breaks_honesty(step, cfg.honesty, signal) is breaks, gate
+
+
+@pytest.mark.parametrize(
     ("step", "penalty"),
     [
         (_step(penetration=0.003, force=14.9), 0.0),  # inside 75 % of both limits (3.75 mm, 15 N)

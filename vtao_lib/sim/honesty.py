@@ -229,12 +229,21 @@ def guard_penalty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingS
     single contacts, the cap's hinge and the joints' speeds, the hands' mutual force, the bottle's tilt and
     shift), each a margin width of its own."""
     total = 0.0
-    for name, value, limit, below in GATE_CHECKS:
-        if below and (signal.gate == "v2" or name in GUARDED_V1):
-            bound = getattr(limits, limit)
-            start = signal.guard_margin * bound
-            total += max(getattr(step, value) - start, 0.0) / (bound - start)
+    for value, limit in signal_limits(signal):
+        bound = getattr(limits, limit)
+        start = signal.guard_margin * bound
+        total += max(getattr(step, value) - start, 0.0) / (bound - start)
     return signal.guard_weight * total
+
+
+def signal_limits(signal: TrainingSignalConfig) -> list[tuple[str, str]]:
+    """(tracker value, HonestyConfig limit) of the upper limits the training signal reads: gate v1's link
+    force and penetration, or with ``signal.gate`` v2 every upper limit of gate v2 (``GATE_CHECKS``)."""
+    return [
+        (value, limit)
+        for name, value, limit, below in GATE_CHECKS
+        if below and (signal.gate == "v2" or name in GUARDED_V1)
+    ]
 
 
 def gate_failures(tracker: HonestyTracker, limits: HonestyConfig) -> tuple[str, ...]:
@@ -262,14 +271,11 @@ def sticks(cap_speed: float, contact_speeds, ratio: float) -> bool:
 
 def breaks_honesty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingSignalConfig) -> bool:
     """Whether one control step breaks the honesty limits: penetration or mean link force at or beyond the
-    gate's limits, or more than ``break_unexplained_share`` of a rotation above ``break_min_rotation`` (rad)
+    gate's limits (with the v2 signal, ``signal.gate``: any upper limit of gate v2, every per-substep peak
+    included), or more than ``break_unexplained_share`` of a rotation above ``break_min_rotation`` (rad)
     unexplained. Honesty-aware training ends the episode there, so that no reward follows an artefact."""
     explained, unexplained = abs(step.explained), abs(step.unexplained)
-    return (
-        step.max_penetration >= limits.max_penetration
-        or step.max_contact_force >= limits.max_contact_force
-        or (
-            unexplained > signal.break_min_rotation
-            and unexplained > signal.break_unexplained_share * (explained + unexplained)
-        )
+    return any(getattr(step, value) >= getattr(limits, limit) for value, limit in signal_limits(signal)) or (
+        unexplained > signal.break_min_rotation
+        and unexplained > signal.break_unexplained_share * (explained + unexplained)
     )
