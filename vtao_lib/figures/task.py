@@ -29,8 +29,8 @@ from vtao_lib.assets.hand_model import TACTILE_SENSORS
 from vtao_lib.config import Config
 from vtao_lib.figures import new_figure, save_png
 from vtao_lib.sim.camera import EYE
+from vtao_lib.sim.pinch_gait import scripted_actions
 from vtao_lib.sim.pybullet.render import render_rgb
-from vtao_lib.sim.scripted import backend_gait
 
 GALLERY_PX = (1000, 900)  # width, height of bottles.png
 EGO_PANEL_PX = (420, 600)  # width, height of one image size's column of ego_views.png
@@ -279,14 +279,15 @@ def scene_figure(
 
 # ----- scripted motion --------------------------------------------------------------------------------
 def scripted_motion(cfg: Config, steps: int, bottle: int | None = None, stage: int = 1) -> pd.DataFrame:
-    """One row per control step of the twist gait (``sim.scripted``): every reward term, the reward, the
-    cap angle (and its part explained by a touching hand point), the step's deepest penetration (m) and
-    largest contact force (N), and how many tactile sensors read 1."""
+    """One row per control step of the profile's scripted twist (``sim.pinch_gait.scripted_actions``: the
+    pinch twist from the pinch pre-grasp, else the fingertip gait; from the wrap, its hold): every reward
+    term, the reward, the cap angle (and its part explained by a touching hand point), the step's deepest
+    penetration (m) and largest contact force (N), and how many tactile sensors read 1."""
     env = _make_env(cfg, 16, obs_keys=("tactile",), stage=stage, episode_length=steps)
     rows = []
     try:
         _reset(env, cfg, bottle)
-        for k, action in enumerate(backend_gait(cfg.env, steps)):
+        for k, action in enumerate(scripted_actions(env)):
             obs, reward, terminated, truncated, info = env.step(action)
             rows.append(
                 {
@@ -312,14 +313,14 @@ def scripted_motion(cfg: Config, steps: int, bottle: int | None = None, stage: i
 
 
 def gait_table(cfg: Config, steps: int, bottles: Sequence[int]) -> pd.DataFrame:
-    """The scripted twist gait on each bottle: its episode summary (cap angle, explained fraction,
-    penetration, force, success and honest success), one row per bottle."""
+    """The profile's scripted twist (``scripted_motion``'s) on each bottle: its episode summary (cap angle,
+    gate v2's quantities and failed checks, success and honest success), one row per bottle."""
     env = _make_env(cfg, 16, obs_keys=("tactile",), episode_length=steps)
     rows = []
     try:
         for bottle in bottles:
             env.reset(seed=cfg.seed, options={"bottle": int(bottle)})
-            for action in backend_gait(cfg.env, steps):
+            for action in scripted_actions(env):
                 _, _, terminated, truncated, info = env.step(action)
                 if terminated or truncated:
                     break
