@@ -513,3 +513,24 @@ def test_the_replay_command_plays_a_committed_study_policy_as_the_study_judged_i
     assert int(fields[1]) == judged["bottle"] == 0
     assert float(fields[fields.index("cap") + 1]) == pytest.approx(judged["cap_angle"], abs=0.006)
     assert int(fields[fields.index("honest") + 1]) == judged["honest_success"]
+
+
+def test_the_stop_arms_training_env_never_cuts_the_scripted_pinch_short():
+    """grip_stop_pinch_wrap_ppo_mujoco ends a training episode at any step past a gate-v2 limit; the scripted
+    pinch twist, a grip, keeps going to the end and passes the gate (bottles 1 and 3, the study's seeds; at
+    break_min_rotation 0.01 its release's spring-back ended both after 5 steps)."""
+    from vtao_lib.sim.pinch_gait import scripted_actions
+
+    cfg = load_config(ROOT / "config" / "study" / "grip_stop_pinch_wrap_ppo_mujoco.yaml")
+    assert cfg.env.training_signal.terminate_on_break and cfg.env.training_signal.gate == "v2"
+    env = BimanualBottleCapEnv(stage=1, obs_keys=("joint_pos",), config=cfg, training_signal=True)
+    try:
+        for bottle in (1, 3):
+            env.reset(seed=50_000 + 100 * bottle, options={"bottle": bottle})
+            for action in scripted_actions(env):
+                _, _, terminated, truncated, info = env.step(action)
+                if terminated or truncated:
+                    break
+            assert (env.t, terminated, info["honest_success"]) == (100, False, True), bottle
+    finally:
+        env.close()
