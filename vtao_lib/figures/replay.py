@@ -10,7 +10,8 @@ default profile). Episodes as ``vtao_lib.rl.replay`` plays them; one line each: 
 explained share, penetration, control-step force, left links on the body, fall, success and honest
 success; then the shares. ``--strip`` renders the first episode as a row of head-camera frames;
 ``--close-up`` the episode of ``--bottle`` (the study's first seed for it) as close-ups of the cap over the
-per-substep peaks gate v2 judges (``figures/grip.py``): how a twist grips, frame by frame.
+per-substep peaks gate v2 judges (``figures/grip.py``): how a twist grips, frame by frame. ``scripted`` in
+place of a policy draws that figure of the profile's scripted twist (``--config``, ``--stage``).
 
 A study run folder of ``benchmarks/study.py`` (or its ``model.zip``; e.g. the committed
 ``results/benchmarks/learnability/pinch_guard_asym_explained_ppo_mujoco/2/policy``) plays as the study
@@ -35,12 +36,15 @@ from vtao_lib.rl.rollout import rollout_frames
 from vtao_lib.rl.stage_checkpoint import read_state
 from vtao_lib.rl.task_design import policy_env
 from vtao_lib.rl.trained_policy import load_trained_policy
+from vtao_lib.sim.env import BimanualBottleCapEnv
+from vtao_lib.sim.pinch_gait import scripted_actions
 from vtao_lib.study.committed import is_study_run, load_study_policy, recorded_stage
 from vtao_lib.study.committed import replay as study_replay
 from vtao_lib.study.learners import EVAL_SEED, learner_env, policy_action
 from vtao_lib.study.learners import rollout_frames as study_frames
 
 STRIP_FRAMES = 8
+SCRIPTED = "scripted"  # the policy argument that plays the profile's scripted twist
 CLOSE_UP_FRAMES = 6
 
 
@@ -48,7 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("policy", type=Path, help="a stage's zip written by vtao_lib.rl.curriculum")
+    parser.add_argument(
+        "policy", type=Path, help="a stage's zip of vtao_lib.rl.curriculum, a study run, or 'scripted'"
+    )
     parser.add_argument("--config", type=Path, default=None, help="the profile it was trained with")
     parser.add_argument("--variant", default=None, help="default: the stage's state.json")
     parser.add_argument("--stage", type=int, choices=(1, 2), default=None, help="default: state.json's")
@@ -62,6 +68,8 @@ def main(argv: list[str] | None = None) -> int:
         require_commit("vtao_lib.figures.replay")
     if args.episodes < 1:
         parser.error(f"--episodes: expected a positive number, got {args.episodes}")
+    if str(args.policy) == SCRIPTED:
+        return close_up_scripted(args, parser)
     if is_study_run(args.policy):
         return replay_study_run(args)
     directory = args.policy.parent.parent if args.policy.parent.name == "checkpoints" else args.policy.parent
@@ -85,6 +93,25 @@ def main(argv: list[str] | None = None) -> int:
     if args.close_up is not None:
         env = policy_env(cfg, policy.variant, stage, bottles="seen")
         close_up(env, policy.act, cfg, f"{variant}, stage {stage}", args)
+    return 0
+
+
+def close_up_scripted(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    """``scripted``: the --close-up of the profile's scripted twist (``sim.pinch_gait.scripted_actions``), the
+    comparison a learned twist is looked at beside."""
+    if args.close_up is None:
+        parser.error("scripted: give --close-up PNG (a scripted twist has no policy to replay)")
+    cfg = load_config(args.config)
+    stage = args.stage or 1
+    env = BimanualBottleCapEnv(stage=stage, obs_keys=("joint_pos",), config=cfg, bottles="seen")
+    played = []  # the episode's actions, made once its reset placed the hands
+
+    def act(obs):
+        if not played:
+            played.extend(scripted_actions(env))
+        return played[env.t]
+
+    close_up(env, act, cfg, f"{cfg.name}, scripted, stage {stage}", args)
     return 0
 
 
