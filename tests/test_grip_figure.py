@@ -2,6 +2,8 @@
 
 import dataclasses
 
+from PIL import Image
+
 from vtao_lib.config import load_config
 from vtao_lib.figures import png_provenance
 from vtao_lib.figures.grip import TRACES, grip_figure, record_close_up
@@ -27,3 +29,20 @@ def test_a_scripted_pinch_is_traced_step_by_step_and_drawn_with_its_provenance(t
     provenance = {"commit": "abc", "config": "name: test", "created_by": "test"}
     path = grip_figure(frames, trace, cfg.env.honesty, "pinch", tmp_path / "grip.png", provenance)
     assert png_provenance(path) == provenance and path.stat().st_size > 10_000
+
+
+def test_the_replay_command_draws_the_scripted_twist_beside_which_a_learned_one_is_looked_at(
+    tmp_path, capsys
+):
+    from vtao_lib.figures import replay
+
+    profile = tmp_path / "short.yaml"
+    profile.write_text(
+        f"inherit: {BASE_PROFILE.parent / 'pinch_wrap_mujoco.yaml'}\nenv:\n  episode_length: 10\n"
+    )
+    out = tmp_path / "scripted.png"
+    assert replay.main(["scripted", "--config", str(profile), "--close-up", str(out), "--bottle", "2"]) == 0
+    assert f"close-ups: {out}" in capsys.readouterr().out
+    with Image.open(out) as image:
+        assert image.text["Title"] == "study_pinch_wrap_mujoco, scripted, stage 1, bottle 2, seed 50200"
+    assert png_provenance(out)["created_by"] == "vtao_lib.figures.replay"
