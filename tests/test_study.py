@@ -382,7 +382,8 @@ def test_a_paper_method_trains_on_an_arms_design_as_its_own_arm(tmp_path):
     summary = json.loads(_run(config, tmp_path, 70, "--variant", "Base+Obj").stdout)
     arm = f"{config.stem}@Base+Obj"
     assert summary["arm"] == arm and summary["variant"] == "Base+Obj" and summary["timesteps"] >= 70
-    assert list(pd.read_csv(tmp_path / "runs" / arm / "0" / "evals.csv").timesteps) == [0, 64, 70]
+    # The budget is checked at iteration boundaries (rollouts of 32 steps): 70 steps end at 96.
+    assert list(pd.read_csv(tmp_path / "runs" / arm / "0" / "evals.csv").timesteps) == [0, 64, 96]
     state = json.loads((tmp_path / "ckpt" / arm / "0" / "state.json").read_text())
     assert state["identity"]["variant"] == "Base+Obj" and state["identity"]["encoder_sha256"] is None
 
