@@ -89,6 +89,7 @@ def collect(runs: Path, pattern: str = "*/*/summary.json") -> tuple[pd.DataFrame
             "seed": seed,
             **arm_settings(arm),
             "gate": evaluation_gate(summary_path.with_name("last_eval_episodes.json")),
+            "committed": summary_path.with_name("model.zip").is_file(),  # the checkpoint beside its record
             "timesteps": summary["timesteps"],
             "train_minutes": round(summary["train_minutes"], 1),
             "steps_per_s": summary["steps_per_s"],
@@ -141,7 +142,7 @@ def markdown(table: pd.DataFrame, rung: str = "60%", verdicts: dict[str, str] | 
     """The table of arms (means over seeds) and what each reached: the first honest success and ``rung``
     (the stage's target: 60 % in stage 1, 30 % in stage 2), honest success as evaluated (by the gate and on
     the physics the "judged by" column names: gate v1 before issue 28, rigid or skin contacts), and
-    its committed policy judged by gate v2 (``verdicts``; "not kept" where no policy was committed)."""
+    its committed policy judged by gate v2 (``verdicts``, else ``kept_policies``)."""
     verdicts = verdicts or {}
     lines = [
         "| arm | backend | learner | inputs | training signal | critic | prior | pre-grasps (right / left) "
@@ -180,9 +181,18 @@ def markdown(table: pd.DataFrame, rung: str = "60%", verdicts: dict[str, str] | 
             f"| {group.max_penetration_mm.mean():.1f} | {group.max_contact_force.mean():.1f} "
             f"| {group.left_links_on_body.mean():.1f} | {ladder} | {target} "
             f"| gate {'/'.join(sorted(set(group.gate)))}, {first.physics} "
-            f"| {verdicts.get(arm, 'not kept')} |"
+            f"| {verdicts.get(arm) or kept_policies(group)} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def kept_policies(group: pd.DataFrame) -> str:
+    """What the committed-policy column says of an arm no ``judge_gate.py`` verdict covers: the seeds whose
+    final checkpoint is committed beside their record (judged by their own evaluations), else "not kept"."""
+    seeds = group.loc[group.committed, "seed"].tolist()
+    if not seeds:
+        return "not kept"
+    return f"seed{'s' if len(seeds) > 1 else ''} {' '.join(map(str, seeds))}: committed, as evaluated"
 
 
 def seed_curves(group: pd.DataFrame, x: str, y: str, points: int = 40) -> tuple[np.ndarray, np.ndarray]:

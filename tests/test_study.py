@@ -475,6 +475,11 @@ def test_study_summary_names_a_methods_inputs_and_tables_stage_2_apart(tmp_path)
     assert "| Base+Obj |" in study_summary.markdown(stage1)
     assert (row.gate, stage2.iloc[0].gate, row.physics) == ("v2", "v1", "rigid")
     assert "| gate v2, rigid |" in study_summary.markdown(stage1)
+    # A final checkpoint committed beside the record is named; without one (stage 2 here) "not kept".
+    (tmp_path / "gait_params_guard_asym_ppo_mujoco@Base+Obj" / "0" / "model.zip").write_bytes(b"zip")
+    stage1, _ = study_summary.collect(tmp_path)
+    assert study_summary.markdown(stage1).rstrip().endswith("| seed 0: committed, as evaluated |")
+    assert study_summary.markdown(stage2).rstrip().endswith("| not kept |")
 
 
 def test_study_summary_interpolates_seeds_evaluated_at_different_steps():
