@@ -26,6 +26,7 @@ committed under it).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -236,14 +237,20 @@ def guard_penalty(step: HonestyTracker, limits: HonestyConfig, signal: TrainingS
     return signal.guard_weight * total
 
 
-def signal_limits(signal: TrainingSignalConfig) -> list[tuple[str, str]]:
+def signal_limits(signal: TrainingSignalConfig) -> tuple[tuple[str, str], ...]:
     """(tracker value, HonestyConfig limit) of the upper limits the training signal reads: gate v1's link
     force and penetration, or with ``signal.gate`` v2 every upper limit of gate v2 (``GATE_CHECKS``)."""
-    return [
+    return _gate_limits(signal.gate)
+
+
+@cache
+def _gate_limits(gate: str) -> tuple[tuple[str, str], ...]:
+    """``signal_limits`` of a signal following ``gate``, worked out once: read twice every control step."""
+    return tuple(
         (value, limit)
         for name, value, limit, below in GATE_CHECKS
-        if below and (signal.gate == "v2" or name in GUARDED_V1)
-    ]
+        if below and (gate == "v2" or name in GUARDED_V1)
+    )
 
 
 def gate_failures(tracker: HonestyTracker, limits: HonestyConfig) -> tuple[str, ...]:
